@@ -1,0 +1,38 @@
+# Two commands do all set-up on a fresh machine: `make demo` and `make test` (README).
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+TORCH_VERSION := 2.13.0
+# Where a CPU-only machine without a local wheel gets a CPU build of torch (PyPI's is CUDA).
+TORCH_CPU_INDEX ?= https://download.pytorch.org/whl/cpu
+DEMO_OUT ?= out/demo
+PYTEST_ARGS ?=
+
+.PHONY: install demo test clean
+
+install: $(STAMP)
+
+# On a machine without an NVIDIA GPU, torch goes in first as a CPU build: the project's own
+# `torch>=2.4` is then already satisfied and pip never fetches the multi-GB CUDA build.
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	@if ! command -v nvidia-smi >/dev/null 2>&1 && ! $(BIN)/python -c "import torch" 2>/dev/null; then \
+	  echo "no NVIDIA GPU found: installing the CPU build of torch $(TORCH_VERSION)"; \
+	  $(BIN)/python -m pip install -q --no-index "torch==$(TORCH_VERSION)" 2>/dev/null \
+	  || $(BIN)/python -m pip install -q "torch==$(TORCH_VERSION)" --index-url $(TORCH_CPU_INDEX); \
+	fi
+	$(BIN)/python -m pip install -q -e ".[test]"
+	touch $(STAMP)
+
+demo: install
+	$(BIN)/tailor body -o $(DEMO_OUT)/avatar.usda
+
+# pytest exits 5 when it collected no test; that is a broken suite, not a pass.
+test: install
+	@$(BIN)/python -m pytest $(PYTEST_ARGS); rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "pytest collected no tests: failing on purpose"; exit 1; fi; exit $$rc
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

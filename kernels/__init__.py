@@ -1,0 +1,1 @@
+"""Differentiable Warp kernels: NJF Poisson deformation and the geometric losses (CPU and CUDA)."""

@@ -1,0 +1,1 @@
+"""Benchmarks run as ``tailor bench NAME``: each prints figures and ratios, never asserts timing."""

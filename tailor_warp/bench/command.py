@@ -1,0 +1,35 @@
+"""``tailor bench NAME [--json]``: run one benchmark module and print what it measured."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+
+# benchmark name -> module exposing add_arguments(parser) and measure(args) -> dict | list[dict]
+BENCHMARKS: dict[str, str] = {
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="benchmark", metavar="NAME", required=True)
+    for name, module in BENCHMARKS.items():
+        bench = sub.add_parser(name, help=f"benchmark: {name}")
+        bench.add_argument("--json", action="store_true", help="print one JSON object (or one per line for several sizes)")
+        bench.set_defaults(_bench_module=module)
+        importlib.import_module(module).add_arguments(bench)
+
+
+def run(args: argparse.Namespace) -> int:
+    results = importlib.import_module(args._bench_module).measure(args)
+    rows = results if isinstance(results, list) else [results]
+    for row in rows:
+        if args.json:
+            print(json.dumps(row))
+        else:
+            print("  ".join(f"{k}={_fmt(v)}" for k, v in row.items()))
+    return 0
+
+
+def _fmt(value: object) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)

@@ -1,0 +1,67 @@
+"""The ``tailor`` command.
+
+Each subcommand maps onto one stage and lives beside it, in a module with two functions:
+``add_arguments(parser)`` and ``run(args) -> int`` (the exit code). This file only dispatches,
+so stages stay independent and ``tailor --help`` imports nothing heavy.
+
+Exit codes (DESIGN.md): 0 success, 2 bad input (one line on stderr, no traceback), 3 a check ran
+and failed, 1 a bug.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+
+from tailor_warp import __version__
+from tailor_warp.errors import TailorError
+
+# subcommand -> (module with add_arguments/run, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "bench": ("tailor_warp.bench.command", "run a benchmark and print its figures"),
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but usage errors are one line on stderr with exit code 2, like our own errors."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with one subparser per stage command."""
+    parser = _Parser(prog="tailor", description="Text to CG-ready 3D avatars as layered USD.")
+    parser.add_argument("--version", action="version", version=f"tailor-warp {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, (module, help_text) in COMMANDS.items():
+        command = sub.add_parser(name, help=help_text, description=help_text)
+        command.set_defaults(_module=module)
+        importlib.import_module(module).add_arguments(command)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``tailor`` command; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(importlib.import_module(args._module).run(args) or 0)
+    except TailorError as exc:
+        print(f"tailor {args.command}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print(f"tailor {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

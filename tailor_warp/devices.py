@@ -1,0 +1,22 @@
+"""Device names: every stage takes ``device="cpu" | "cuda" | "cuda:N"`` (default: CUDA if Warp sees one)."""
+
+from __future__ import annotations
+
+import warp as wp
+
+from tailor_warp.errors import InvalidParameterError
+
+
+def resolve_device(device: str | None = None) -> str:
+    """The Warp device name to run on: ``device`` checked, or the default when it is ``None``."""
+    wp.init()
+    if device is None:
+        return "cuda:0" if wp.is_cuda_available() else "cpu"
+    name = str(device)
+    if name == "cuda":
+        name = "cuda:0"
+    available = [str(d) for d in wp.get_devices()]
+    if name not in available:
+        raise InvalidParameterError(f"device {device!r} is not available: expected one of {', '.join(available)}")
+    return name
+
