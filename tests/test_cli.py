@@ -1,0 +1,47 @@
+"""The `tailor` command's contract: help, version, and exit codes for bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from tailor_warp import __version__
+from tailor_warp.cli import COMMANDS, main
+
+
+def _tailor(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], capture_output=True, text=True)
+
+
+def test_version_prints_package_version():
+    result = _tailor("--version")
+    assert result.returncode == 0
+    assert result.stdout.strip() == f"tailor-warp {__version__}"
+
+
+def test_help_lists_every_stage_command():
+    result = _tailor("--help")
+    assert result.returncode == 0
+    for name in COMMANDS:
+        assert name in result.stdout
+
+
+def test_unknown_command_is_bad_input_with_one_line():
+    result = _tailor("no-such-stage")
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "no-such-stage" in result.stderr
+
+
+def test_no_command_prints_help_and_exits_2(capsys):
+    assert main([]) == 2
+    assert "usage" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_every_command_has_help(name):
+    result = _tailor(name, "--help")
+    assert result.returncode == 0, result.stderr
+    assert "usage" in result.stdout
