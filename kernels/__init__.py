@@ -1,1 +1,59 @@
-"""Differentiable Warp kernels: NJF Poisson deformation and the geometric losses (CPU and CUDA)."""
+"""Differentiable Warp kernels: NJF Poisson deformation and the geometric losses (CPU and CUDA).
+
+Everything takes and returns torch tensors on the device the operator was built for; gradients
+flow through ``torch.autograd``. Build the per-mesh objects once (a Poisson system per template,
+a topology per template, a BVH per body) and call the functions every iteration::
+
+    system = poisson_system(template_v, template_f, device="cpu")
+    topology = surface_topology(template_v, template_f, device="cpu")
+    body = body_mesh(body_v, body_f, device="cpu")
+    jac = jacobians_from_vertices(system, torch.as_tensor(template_v, dtype=torch.float32)).requires_grad_()
+    for it in range(600):
+        v = vertices_from_jacobians(system, jac)
+        points, _, _ = sample_surface(v, topology.faces, 50_000, seed=it)
+        loss = 5e5 * collision_loss(points, body, eps=0.005) + 5e5 * symmetry_loss(points) + ...
+"""
+
+from tailor_warp.kernels.blocking import Cylinders, cylinders
+from tailor_warp.kernels.collision import BodyMesh, body_mesh, signed_distance
+from tailor_warp.kernels.njf import NJFOperators, PoissonSystem, njf_operators, poisson_system
+from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, surface_topology
+from tailor_warp.kernels.torch_bridge import (
+    blocking_loss,
+    collision_loss,
+    jacobians_from_vertices,
+    laplacian_loss,
+    normal_consistency_loss,
+    sample_surface,
+    symmetry_loss,
+    vertices_from_jacobians,
+)
+
+__all__ = [
+    # NJF: per-template Poisson system, Jacobians <-> vertices (differentiable)
+    "PoissonSystem",
+    "poisson_system",
+    "NJFOperators",
+    "njf_operators",
+    "jacobians_from_vertices",
+    "vertices_from_jacobians",
+    # surface samples (differentiable in vertex positions)
+    "sample_surface",
+    # body collision
+    "BodyMesh",
+    "body_mesh",
+    "collision_loss",
+    "signed_distance",
+    # blocking cylinders
+    "Cylinders",
+    "cylinders",
+    "blocking_loss",
+    # mirror symmetry across x = 0
+    "symmetry_loss",
+    # surface regularizers
+    "SurfaceTopology",
+    "surface_topology",
+    "LAPLACIAN_KINDS",
+    "laplacian_loss",
+    "normal_consistency_loss",
+]

@@ -1,0 +1,253 @@
+"""Neural Jacobian Fields: the per-face gradient operator G, its transpose and the Poisson system.
+
+A template mesh (V, F) is deformed through per-face Jacobians J (F x 3 x 3) instead of vertex
+positions. ``J[f][c][d] = dPhi_c / dx_d`` on face f: rows are the output coordinates, columns the
+directions of the template's tangent space (a linear map is constant per triangle, so its
+derivative along the face normal is zero: J of the template itself is the tangent projector).
+
+Positions come back from Jacobians as the least-squares solution of the Poisson system
+
+    L Phi = G^T diag(A) J,      L = G^T diag(A) G  (the cotangent Laplacian, V x V, PSD)
+
+L is singular along one constant per connected component, which is why the reference NJF code
+fails with "Matrix is not positive definite" on multi-component meshes. We pin the first vertex of
+every component (drop its row and column), which makes the reduced matrix positive definite, then
+translate each component so that its vertex centroid equals the template component's centroid:
+the garment stays where the template was, and the result does not depend on which vertex was
+pinned. Isolated vertices (referenced by no face) are components of their own and stay put.
+
+The reduced matrix is factored once with CHOLMOD through cholespy (supernodal, METIS ordering),
+on the CPU or the GPU. We chose it by measurement over SciPy's SuperLU and Warp's warm-started
+sparse CG (figures in benchmarks/README.md): the factorization is cheap at garment sizes and a
+solve costs a few forward/back substitutions, an order of magnitude less than CG to 1e-10.
+Since L is symmetric, the backward pass is one more solve with the same factor.
+"""
+
+
+import functools
+from dataclasses import dataclass
+
+import cholespy
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+import torch
+import warp as wp
+
+from tailor_warp.devices import resolve_device
+from tailor_warp.errors import InvalidMeshError, InvalidParameterError
+
+
+@functools.cache
+def gradient_kernels(scalar: type) -> tuple[wp.Kernel, wp.Kernel]:
+    """(apply_gradient, apply_gradient_transpose) Warp kernels for ``scalar`` (float32 or float64).
+
+    apply_gradient:            J[f] = w[f] * sum_k outer(V[F[f,k]], gb[f,k])          (J = W G V)
+    apply_gradient_transpose:  out[F[f,k]] += w[f] * J[f] gb[f,k]                   (out = G^T W J)
+    Each is the other's adjoint, so the torch bridge uses one as the backward of the other.
+    """
+    vec3 = wp.types.vector(3, scalar)
+    mat33 = wp.types.matrix((3, 3), scalar)
+
+    @wp.kernel(module="unique")
+    def apply_gradient(
+        basis: wp.array(dtype=mat33),
+        faces: wp.array(dtype=wp.vec3i),
+        weight: wp.array(dtype=scalar),
+        vertices: wp.array(dtype=vec3),
+        jacobians: wp.array(dtype=mat33),
+    ):
+        f = wp.tid()
+        b = basis[f]
+        tri = faces[f]
+        j = wp.outer(vertices[tri[0]], b[0]) + wp.outer(vertices[tri[1]], b[1]) + wp.outer(vertices[tri[2]], b[2])
+        jacobians[f] = weight[f] * j
+
+    @wp.kernel(module="unique")
+    def apply_gradient_transpose(
+        basis: wp.array(dtype=mat33),
+        faces: wp.array(dtype=wp.vec3i),
+        weight: wp.array(dtype=scalar),
+        jacobians: wp.array(dtype=mat33),
+        out: wp.array(dtype=vec3),
+    ):
+        f = wp.tid()
+        b = basis[f]
+        tri = faces[f]
+        j = weight[f] * jacobians[f]
+        for k in range(3):
+            wp.atomic_add(out, tri[k], j * b[k])
+
+    return apply_gradient, apply_gradient_transpose
+
+
+@dataclass(frozen=True)
+class NJFOperators:
+    """The NJF operators of one template mesh in numpy, float64 (see :func:`njf_operators`).
+
+    ``basis[f]`` holds the gradients of face f's three barycentric functions as rows; ``areas``
+    are face areas; ``components`` labels each vertex with its connected component, ``pinned``
+    holds the one vertex per component removed from the system, ``free`` the others (the rows of
+    the factored matrix), ``centroids`` the template's per-component vertex centroids.
+    """
+
+    template: np.ndarray  # (V, 3) float64
+    faces: np.ndarray  # (F, 3) int32
+    basis: np.ndarray  # (F, 3, 3) float64
+    areas: np.ndarray  # (F,) float64
+    components: np.ndarray  # (V,) int64
+    pinned: np.ndarray  # (C,) int64
+    free: np.ndarray  # (V - C,) int64
+    centroids: np.ndarray  # (C, 3) float64
+    laplacian: sp.csr_matrix  # (V, V) float64, L = G^T diag(A) G
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.template)
+
+    @property
+    def n_components(self) -> int:
+        return len(self.pinned)
+
+    def reduced_laplacian(self) -> sp.csr_matrix:
+        """L without the pinned rows and columns: symmetric positive definite."""
+        return self.laplacian[self.free][:, self.free].tocsr()
+
+
+def checked_mesh(vertices: np.ndarray, faces: np.ndarray, name: str = "mesh") -> tuple[np.ndarray, np.ndarray]:
+    """``(vertices (V,3) float64, faces (F,3) int32)`` after checking shapes, indices and finiteness."""
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3 or len(v) == 0:
+        raise InvalidMeshError(f"{name} vertices have shape {v.shape}: expected (V, 3) with V >= 1")
+    if not np.isfinite(v).all():
+        raise InvalidMeshError(f"{name} vertices contain NaN or infinity: expected finite coordinates")
+    if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0 or not np.issubdtype(f.dtype, np.integer):
+        raise InvalidMeshError(f"{name} faces have shape {f.shape} and dtype {f.dtype}: expected (F, 3) integers with F >= 1")
+    if f.min() < 0 or f.max() >= len(v):
+        raise InvalidMeshError(f"{name} faces index vertices {f.min()}..{f.max()}: expected indices in [0, {len(v) - 1}]")
+    return v, f.astype(np.int32)
+
+
+def face_gradient_basis(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(basis (F,3,3), areas (F,))``: rows of basis[f] are the gradients of face f's barycentrics.
+
+    grad B_k = n x e_k / (2A), with e_k the edge opposite corner k oriented counter-clockwise.
+    Raises InvalidMeshError on degenerate (zero-area) faces, where the gradient is undefined.
+    """
+    p = vertices[faces]  # (F, 3 corners, 3)
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    double_area = np.linalg.norm(cross, axis=1)
+    scale = np.abs(p).max() if len(p) else 1.0
+    bad = np.flatnonzero(double_area <= 1e-14 * max(scale, 1e-30) ** 2)
+    if len(bad):
+        raise InvalidMeshError(
+            f"mesh has {len(bad)} degenerate (zero-area) faces, first {bad[:5].tolist()}: "
+            "expected triangles with non-zero area (remove or collapse them first)"
+        )
+    normal = cross / double_area[:, None]
+    opposite = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    basis = np.cross(normal[:, None, :], opposite) / double_area[:, None, None]
+    return basis, 0.5 * double_area
+
+
+def njf_operators(vertices: np.ndarray, faces: np.ndarray) -> NJFOperators:
+    """The NJF operators and Poisson matrix of the template ``(vertices, faces)`` (numpy, float64)."""
+    v, f = checked_mesh(vertices, faces, "template")
+    basis, areas = face_gradient_basis(v, f)
+    n = len(v)
+    # L_ij = sum_f A_f grad B_i . grad B_j over the faces holding both i and j.
+    block = np.einsum("f,fid,fjd->fij", areas, basis, basis)
+    rows = np.repeat(f, 3, axis=1).ravel()
+    cols = np.tile(f, (1, 3)).ravel()
+    laplacian = sp.csr_matrix((block.ravel(), (rows, cols)), shape=(n, n))
+
+    adjacency = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    n_comp, labels = csgraph.connected_components(adjacency, directed=False)
+    labels = labels.astype(np.int64)
+    # first vertex of each component (np.unique returns the first occurrence)
+    _, pinned = np.unique(labels, return_index=True)
+    pinned = pinned.astype(np.int64)
+    free = np.setdiff1d(np.arange(n, dtype=np.int64), pinned)
+    counts = np.bincount(labels, minlength=n_comp).astype(np.float64)
+    centroids = np.stack([np.bincount(labels, weights=v[:, c], minlength=n_comp) for c in range(3)], axis=1) / counts[:, None]
+    return NJFOperators(v, f, basis, areas, labels, pinned, free, centroids, laplacian)
+
+
+@dataclass(frozen=True)
+class PoissonSystem:
+    """A template's NJF operators on one device, with the prefactored Poisson matrix.
+
+    Built once per template by :func:`poisson_system`; :func:`tailor_warp.kernels.jacobians_from_vertices`
+    and :func:`tailor_warp.kernels.vertices_from_jacobians` take it. ``dtype`` is the precision of
+    vertices and Jacobians crossing it (the factor itself is always float64).
+    """
+
+    operators: NJFOperators
+    device: str  # Warp device name
+    dtype: torch.dtype  # torch.float32 or torch.float64
+    basis: torch.Tensor  # (F, 3, 3)
+    faces: torch.Tensor  # (F, 3) int32
+    areas: torch.Tensor  # (F,)
+    ones: torch.Tensor  # (F,) weights of the plain operator G
+    components: torch.Tensor  # (V,) int64, float64 solve side
+    counts: torch.Tensor  # (C, 1) float64
+    centroids: torch.Tensor  # (C, 3) float64
+    free: torch.Tensor  # (V - C,) int64
+    factor: cholespy.CholeskySolverD
+
+    @property
+    def n_vertices(self) -> int:
+        return self.operators.n_vertices
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.operators.faces)
+
+    def solve(self, rhs: torch.Tensor) -> torch.Tensor:
+        """x (V, 3) float64 with L x = rhs on the free vertices and x = 0 on the pinned ones."""
+        b = rhs[self.free].contiguous()
+        x = torch.empty_like(b)
+        self.factor.solve(b, x)
+        out = torch.zeros_like(rhs)
+        out[self.free] = x
+        return out
+
+    def component_means(self, values: torch.Tensor) -> torch.Tensor:
+        """(C, 3): the mean of ``values`` (V, 3, float64) over each connected component."""
+        sums = torch.zeros((len(self.counts), 3), dtype=values.dtype, device=values.device)
+        return sums.index_add_(0, self.components, values) / self.counts
+
+
+def poisson_system(
+    vertices: np.ndarray, faces: np.ndarray, device: str | None = None, dtype: torch.dtype = torch.float32
+) -> PoissonSystem:
+    """The prefactored NJF Poisson system of the template ``(vertices, faces)`` on ``device``."""
+    if dtype not in (torch.float32, torch.float64):
+        raise InvalidParameterError(f"dtype {dtype} is not supported: expected torch.float32 or torch.float64")
+    device = resolve_device(device)
+    ops = njf_operators(vertices, faces)
+    tdev = torch.device(device)
+    reduced = ops.reduced_laplacian().tocoo()
+    factor = cholespy.CholeskySolverD(
+        len(ops.free),
+        torch.as_tensor(reduced.row, dtype=torch.int32, device=tdev),
+        torch.as_tensor(reduced.col, dtype=torch.int32, device=tdev),
+        torch.as_tensor(reduced.data, dtype=torch.float64, device=tdev),
+        cholespy.MatrixType.COO,
+    )
+    counts = np.bincount(ops.components, minlength=ops.n_components).astype(np.float64)[:, None]
+    return PoissonSystem(
+        operators=ops,
+        device=device,
+        dtype=dtype,
+        basis=torch.as_tensor(ops.basis, dtype=dtype, device=tdev),
+        faces=torch.as_tensor(ops.faces, dtype=torch.int32, device=tdev),
+        areas=torch.as_tensor(ops.areas, dtype=dtype, device=tdev),
+        ones=torch.ones(len(ops.faces), dtype=dtype, device=tdev),
+        components=torch.as_tensor(ops.components, device=tdev),
+        counts=torch.as_tensor(counts, device=tdev),
+        centroids=torch.as_tensor(ops.centroids, device=tdev),
+        free=torch.as_tensor(ops.free, device=tdev),
+        factor=factor,
+    )

@@ -1,0 +1,131 @@
+"""Surface regularizers: Laplacian smoothness (uniform or cotangent weights) and normal consistency.
+
+L_lap = mean_v |delta_v|^2 with delta = C X: uniform C_vj = 1/deg(v) for neighbours j (C_vv = -1),
+or cotangent C_ij = (cot alpha_ij + cot beta_ij) / 2 (C_ii = -sum_j C_ij), the matrix libigl's
+``cotmatrix`` returns. Cotangent weights are recomputed from the current positions and
+differentiated too (the gradient is the exact one of the loss as written).
+
+L_nc = mean over pairs of faces sharing an edge of 1 - cos(n_1, n_2), with normals taken from
+each face's winding (all pairs at a non-manifold edge).
+"""
+
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import warp as wp
+
+from tailor_warp.devices import resolve_device
+from tailor_warp.kernels.njf import checked_mesh
+
+LAPLACIAN_KINDS = ("uniform", "cotangent")
+
+
+@dataclass(frozen=True)
+class SurfaceTopology:
+    """Connectivity of a mesh on one device, built once (see :func:`surface_topology`)."""
+
+    n_vertices: int
+    faces: torch.Tensor  # (F, 3) int32
+    edges: torch.Tensor  # (E, 2) int32, unique undirected edges
+    inverse_degree: torch.Tensor  # (V,) float64, 1/deg (0 for isolated vertices)
+    face_pairs: torch.Tensor  # (P, 2) int32, faces sharing an edge
+    device: str
+
+
+def surface_topology(vertices: np.ndarray, faces: np.ndarray, device: str | None = None) -> SurfaceTopology:
+    """Edges, degrees and adjacent face pairs of the mesh ``(vertices, faces)`` on ``device``."""
+    v, f = checked_mesh(vertices, faces)
+    device = resolve_device(device)
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    undirected = np.sort(directed, axis=1)
+    edges, edge_of = np.unique(undirected, axis=0, return_inverse=True)
+    edge_of = edge_of.ravel()
+    degree = np.bincount(edges.ravel(), minlength=len(v)).astype(np.float64)
+    inverse_degree = np.divide(1.0, degree, out=np.zeros_like(degree), where=degree > 0)
+    face_of = np.tile(np.arange(len(f)), 3)
+    order = np.argsort(edge_of, kind="stable")
+    sorted_edges, sorted_faces = edge_of[order], face_of[order]
+    starts = np.flatnonzero(np.r_[True, sorted_edges[1:] != sorted_edges[:-1]])
+    counts = np.diff(np.r_[starts, len(sorted_edges)])
+    pairs = [
+        (sorted_faces[s + a], sorted_faces[s + b])
+        for s, c in zip(starts[counts > 1], counts[counts > 1])
+        for a in range(c)
+        for b in range(a + 1, c)
+    ]
+    face_pairs = np.asarray(pairs, dtype=np.int32).reshape(-1, 2)
+    tdev = torch.device(device)
+    return SurfaceTopology(
+        n_vertices=len(v),
+        faces=torch.as_tensor(f, dtype=torch.int32, device=tdev),
+        edges=torch.as_tensor(edges, dtype=torch.int32, device=tdev),
+        inverse_degree=torch.as_tensor(inverse_degree, device=tdev),
+        face_pairs=torch.as_tensor(face_pairs, device=tdev),
+        device=device,
+    )
+
+
+@functools.cache
+def regularizer_kernels(scalar: type) -> dict[str, wp.Kernel]:
+    """Warp kernels for ``scalar`` positions: the two Laplacians, the squared-norm mean, and L_nc."""
+    vec3 = wp.types.vector(3, scalar)
+
+    @wp.kernel(module="unique")
+    def uniform_laplacian(
+        vertices: wp.array(dtype=vec3),
+        edges: wp.array(dtype=wp.vec2i),
+        inverse_degree: wp.array(dtype=scalar),
+        delta: wp.array(dtype=vec3),
+    ):
+        e = wp.tid()
+        a = edges[e][0]
+        b = edges[e][1]
+        d = vertices[b] - vertices[a]
+        wp.atomic_add(delta, a, inverse_degree[a] * d)
+        wp.atomic_sub(delta, b, inverse_degree[b] * d)
+
+    @wp.kernel(module="unique")
+    def cotangent_laplacian(vertices: wp.array(dtype=vec3), faces: wp.array(dtype=wp.vec3i), delta: wp.array(dtype=vec3)):
+        f = wp.tid()
+        tri = faces[f]
+        for k in range(3):
+            # the corner k's angle weighs the opposite edge (i, j)
+            c = tri[k]
+            i = tri[(k + 1) % 3]
+            j = tri[(k + 2) % 3]
+            u = vertices[i] - vertices[c]
+            w = vertices[j] - vertices[c]
+            half_cot = scalar(0.5) * wp.dot(u, w) / wp.length(wp.cross(u, w))
+            d = half_cot * (vertices[j] - vertices[i])
+            wp.atomic_add(delta, i, d)
+            wp.atomic_sub(delta, j, d)
+
+    @wp.kernel(module="unique")
+    def mean_squared_norm(delta: wp.array(dtype=vec3), scale: scalar, loss: wp.array(dtype=scalar)):
+        v = wp.tid()
+        wp.atomic_add(loss, 0, scale * wp.dot(delta[v], delta[v]))
+
+    @wp.kernel(module="unique")
+    def normal_consistency(
+        vertices: wp.array(dtype=vec3),
+        faces: wp.array(dtype=wp.vec3i),
+        face_pairs: wp.array(dtype=wp.vec2i),
+        scale: scalar,
+        loss: wp.array(dtype=scalar),
+    ):
+        p = wp.tid()
+        f = faces[face_pairs[p][0]]
+        g = faces[face_pairs[p][1]]
+        n1 = wp.normalize(wp.cross(vertices[f[1]] - vertices[f[0]], vertices[f[2]] - vertices[f[0]]))
+        n2 = wp.normalize(wp.cross(vertices[g[1]] - vertices[g[0]], vertices[g[2]] - vertices[g[0]]))
+        wp.atomic_add(loss, 0, scale * (scalar(1.0) - wp.dot(n1, n2)))
+
+    return {
+        "uniform": uniform_laplacian,
+        "cotangent": cotangent_laplacian,
+        "mean_squared_norm": mean_squared_norm,
+        "normal_consistency": normal_consistency,
+    }
