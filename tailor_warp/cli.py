@@ -22,6 +22,7 @@ from tailor_warp.errors import TailorError
 # subcommand -> (module with add_arguments/run, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("tailor_warp.bench.command", "run a benchmark and print its figures"),
+    "body": ("tailor_warp.body.command", "build a body (Anny) and write it as a USD avatar"),
 }
 
 

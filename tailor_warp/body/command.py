@@ -1,0 +1,67 @@
+"""``tailor body``: build a body from phenotypes and human inputs and write it as a USD avatar.
+
+    tailor body --param gender=0.2 --param weight=0.6 --age 35 --height-cm 172 -o out/avatar.usda
+
+With no parameters the body is an average adult (see ``tailor_warp.body.human``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+
+from tailor_warp.errors import InvalidParameterError
+
+log = logging.getLogger(__name__)
+
+
+def _assignment(text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=VALUE")
+    return name.strip(), value.strip()
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--param", action="append", default=[], type=_assignment, metavar="NAME=VALUE",
+                        help="Anny phenotype in [0, 1]: gender (0 male, 1 female), age, muscle, weight, height, "
+                             "proportions, cupsize, firmness, african, asian, caucasian")
+    parser.add_argument("--local", action="append", default=[], type=_assignment, metavar="NAME=VALUE",
+                        help="Anny local change in [-1, 1], e.g. 'breast-volume-vert-up=0.3'")
+    parser.add_argument("--age", type=float, metavar="YEARS", help="age in years (overrides --param age)")
+    parser.add_argument("--height-cm", type=float, metavar="CM", help="standing height in cm (overrides --param height)")
+    parser.add_argument("-o", "--output", required=True, metavar="PATH",
+                        help="avatar.usda to write (or a folder); body.usda and textures/ go beside it")
+
+
+def _numbers(kind: str, assignments: list[tuple[str, str]]) -> dict[str, float]:
+    values = {}
+    for name, text in assignments:
+        try:
+            values[name] = float(text)
+        except ValueError:
+            raise InvalidParameterError(f"{kind} {name}={text!r} is not a number") from None
+    return values
+
+
+def run(args: argparse.Namespace) -> int:
+    from tailor_warp.atomic import ensure_writable_dir
+    from tailor_warp.body import build_body, write_avatar
+    from tailor_warp.spec import BodySpec
+    from tailor_warp.usd.avatar import avatar_file
+
+    ensure_writable_dir(avatar_file(args.output).parent)  # fail on a bad output before the model loads
+    spec = BodySpec(
+        phenotypes=_numbers("body parameter", args.param),
+        local_changes=_numbers("local change", args.local),
+        age_years=args.age,
+        height_cm=args.height_cm,
+    )
+    body = build_body(spec)
+    path = write_avatar(args.output, body)
+    m = body.measurements
+    log.info(
+        "wrote %s: height %.1f cm, bust %.1f, waist %.1f, hips %.1f cm",
+        path, 100 * m["height"], 100 * m["bust_circumference"], 100 * m["waist_circumference"], 100 * m["hip_circumference"],
+    )
+    return 0

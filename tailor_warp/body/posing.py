@@ -1,0 +1,98 @@
+"""Posing a skeleton and linear-blend skinning of arbitrary points.
+
+A pose is one rotation per joint, expressed in the joint's own rest frame (the convention of a
+USD SkelAnimation: posed local transform = rest local transform @ rotation). Joints keep their
+rest offsets from their parents, so bone lengths never change. Skinning follows UsdSkel's
+linear blend: ``p' = sum_k w_k (posed_world[j_k] @ inverse(rest_world[j_k])) p``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from tailor_warp.errors import InvalidParameterError, check_range, unknown_name_error
+from tailor_warp.types import Body, Skeleton
+
+# Arms-down target: the upper arm this many degrees out from straight down, so hands clear the hips.
+ARMS_DOWN_ABDUCTION_DEG = 12.0
+SHOULDER_JOINTS = {"left": "upperarm01_L", "right": "upperarm01_R"}
+WRIST_JOINTS = {"left": "wrist_L", "right": "wrist_R"}
+
+
+def rest_local(skeleton: Skeleton) -> np.ndarray:
+    """Joint transforms relative to their parents at rest (J, 4, 4); the root's is its world."""
+    local = skeleton.rest_world.copy()
+    has_parent = skeleton.parents >= 0
+    parents = skeleton.parents[has_parent]
+    local[has_parent] = np.linalg.inv(skeleton.rest_world[parents]) @ skeleton.rest_world[has_parent]
+    return local
+
+
+def rotations_array(skeleton: Skeleton, rotations: Mapping[str, np.ndarray] | np.ndarray | None) -> np.ndarray:
+    """A pose as a (J, 3, 3) array: from an array, a {joint name: 3x3} mapping, or None (rest)."""
+    count = len(skeleton.joint_names)
+    out = np.tile(np.eye(3), (count, 1, 1))
+    if rotations is None:
+        return out
+    if isinstance(rotations, Mapping):
+        for name, rotation in rotations.items():
+            if name not in skeleton.joint_names:
+                raise unknown_name_error("joint", name, skeleton.joint_names)
+            out[skeleton.joint_names.index(name)] = np.asarray(rotation, dtype=np.float64)
+        return out
+    array = np.asarray(rotations, dtype=np.float64)
+    if array.shape != (count, 3, 3):
+        raise InvalidParameterError(f"pose has shape {array.shape}: expected ({count}, 3, 3) rotations, one per joint")
+    return array
+
+
+def pose_skeleton(skeleton: Skeleton, rotations: Mapping[str, np.ndarray] | np.ndarray | None) -> np.ndarray:
+    """World transforms (J, 4, 4) of the skeleton posed by per-joint local ``rotations``."""
+    local = rest_local(skeleton)
+    local[:, :3, :3] = local[:, :3, :3] @ rotations_array(skeleton, rotations)
+    world = np.empty_like(local)
+    for j, parent in enumerate(skeleton.parents):  # parents come before children
+        world[j] = local[j] if parent < 0 else world[parent] @ local[j]
+    return world
+
+
+def skin_points(
+    points: np.ndarray, skin_joints: np.ndarray, skin_weights: np.ndarray, skeleton: Skeleton, posed_world: np.ndarray
+) -> np.ndarray:
+    """Rest-pose ``points`` (N, 3) moved by linear blend skinning to the skeleton's ``posed_world``."""
+    skinning = posed_world @ np.linalg.inv(skeleton.rest_world)  # (J, 4, 4)
+    blended = np.einsum("nk,nkij->nij", skin_weights.astype(np.float64), skinning[skin_joints])
+    return np.einsum("nij,nj->ni", blended[:, :3, :3], points) + blended[:, :3, 3]
+
+
+def pose_body(body: Body, rotations: Mapping[str, np.ndarray] | np.ndarray | None) -> np.ndarray:
+    """The body's vertices (V, 3) in the pose given by per-joint local ``rotations``."""
+    posed = pose_skeleton(body.skeleton, rotations)
+    return skin_points(body.vertices, body.skin_joints, body.skin_weights, body.skeleton, posed)
+
+
+def arms_down_pose(body: Body, amount: float = 1.0) -> np.ndarray:
+    """Rotations (J, 3, 3) lowering both arms from the rest A-pose towards the sides.
+
+    ``amount`` 0 is the rest pose and 1 brings each upper arm (shoulder to wrist, seen from the
+    front) to ``ARMS_DOWN_ABDUCTION_DEG`` from straight down; values between interpolate the
+    angle, so a sequence of amounts is a smooth kinematic arms-down motion. The rotation is about
+    the forward axis (Z) through the shoulder joint.
+    """
+    amount = check_range("pose", "amount", amount, 0.0, 1.0)
+    skeleton = body.skeleton
+    rotations = rotations_array(skeleton, None)
+    target = np.radians(ARMS_DOWN_ABDUCTION_DEG)
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        j = skeleton.joint_names.index(SHOULDER_JOINTS[side])
+        shoulder = skeleton.rest_world[j]
+        arm = skeleton.rest_world[skeleton.joint_names.index(WRIST_JOINTS[side]), :3, 3] - shoulder[:3, 3]
+        abduction = np.arctan2(sign * arm[0], -arm[1])  # angle out from straight down, in the frontal plane
+        angle = -sign * amount * (abduction - target)
+        c, s = np.cos(angle), np.sin(angle)
+        about_z = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        q = shoulder[:3, :3]
+        rotations[j] = q.T @ about_z @ q  # the world rotation, seen from the joint's rest frame
+    return rotations
