@@ -22,6 +22,7 @@ from tailor_warp.errors import TailorError
 # subcommand -> (module with add_arguments/run, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("tailor_warp.bench.command", "run a benchmark and print its figures"),
+    "parse": ("tailor_warp.parse.command", "parse a prompt into an AvatarSpec (rules offline, or an LLM endpoint)"),
     "body": ("tailor_warp.body.command", "build a body (Anny) and write it as a USD avatar"),
 }
 
