@@ -23,6 +23,7 @@ from tailor_warp.errors import TailorError
 COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("tailor_warp.bench.command", "run a benchmark and print its figures"),
     "parse": ("tailor_warp.parse.command", "parse a prompt into an AvatarSpec (rules offline, or an LLM endpoint)"),
+    "batch": ("tailor_warp.batch_command", "generate one avatar per prompt of a file, resumable, in parallel"),
     "body": ("tailor_warp.body.command", "build a body (Anny) and write it as a USD avatar"),
 }
 

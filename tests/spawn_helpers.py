@@ -28,6 +28,13 @@ def slow_job(prompt: str, out_dir: Path, seed: int) -> dict:
     return {"words": len(prompt.split()), "pid": os.getpid(), "initialized": list(_INITIALIZED)}
 
 
+def crashing_job(prompt: str, out_dir: Path, seed: int) -> dict:
+    """``slow_job``, except that a prompt saying "crash" kills its worker process outright."""
+    if "crash" in prompt:
+        os._exit(17)
+    return slow_job(prompt, out_dir, seed)
+
+
 def mark_initialized() -> None:
     """A worker initializer: records that it ran in this process."""
     _INITIALIZED.append(os.getpid())
