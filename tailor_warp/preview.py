@@ -24,6 +24,7 @@ import warp as wp
 from tailor_warp.atomic import atomic_path, ensure_writable_dir
 from tailor_warp.devices import resolve_device
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError, unknown_name_error
+from tailor_warp.types import Body, Garment
 
 # view name -> (direction from the subject toward the camera, the image's up direction)
 VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
@@ -34,6 +35,9 @@ VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] 
     "top": ((0.0, 1.0, 0.0), (0.0, 0.0, -1.0)),  # from above, the body's front at the bottom
 }
 
+SKIN = (0.87, 0.72, 0.62)  # the body's preview colour until it has a texture
+# garment colours when the spec names none: muted, and apart from each other and from the skin
+GARMENT_PALETTE = ((0.25, 0.38, 0.62), (0.30, 0.30, 0.34), (0.62, 0.28, 0.24), (0.36, 0.52, 0.36))
 BACKGROUND = (0.93, 0.93, 0.95)  # light grey, so white garments still read against it
 _MARGIN = 0.05  # fraction of the framed extent left empty on each side
 _CREASE_DEGREES = 35.0  # faces meeting at a sharper angle than this are not smoothed together
@@ -93,6 +97,34 @@ class RayHits:
     depth: np.ndarray  # (H, W) float32, distance from the camera plane
     barycentric: np.ndarray  # (H, W, 3) float32
     normal: np.ndarray  # (H, W, 3) float32
+
+
+def avatar_meshes(
+    body: Body,
+    garments: list[Garment],
+    garment_colors: list[tuple[float, float, float] | None] | None = None,
+    garment_textures: list[np.ndarray | None] | None = None,
+) -> list[PreviewMesh]:
+    """The body and its garments as preview meshes, body first.
+
+    Garment ``i`` is drawn with ``garment_textures[i]`` (on its pattern UVs) where given, else
+    ``garment_colors[i]`` (its spec's main colour, say), else a colour of :data:`GARMENT_PALETTE`.
+    """
+    meshes = [PreviewMesh(body.vertices, body.faces, SKIN)]
+    for index, garment in enumerate(garments):
+        color = garment_colors[index] if garment_colors and index < len(garment_colors) else None
+        texture = garment_textures[index] if garment_textures and index < len(garment_textures) else None
+        meshes.append(
+            PreviewMesh(
+                garment.vertices,
+                garment.faces,
+                tuple(color) if color is not None else GARMENT_PALETTE[index % len(GARMENT_PALETTE)],
+                uv=garment.uv,
+                uv_faces=garment.uv_faces,
+                texture=texture,
+            )
+        )
+    return meshes
 
 
 def view_camera(bounds_min: np.ndarray, bounds_max: np.ndarray, view: str, width: int, height: int) -> Camera:

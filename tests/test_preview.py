@@ -11,8 +11,11 @@ from scipy.spatial import ConvexHull
 
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.preview import (
+    GARMENT_PALETTE,
+    SKIN,
     VIEWS,
     PreviewMesh,
+    avatar_meshes,
     cast_rays,
     mesh_bounds,
     render_previews,
@@ -211,6 +214,21 @@ def test_render_previews_writes_readable_pngs(tmp_path):
 def _box_arrays():
     box = trimesh.creation.box([0.5, 1.0, 0.3])
     return box.vertices + [0.0, 0.75, 0.0], box.faces
+
+
+def test_avatar_meshes_colour_the_body_and_each_garment():
+    from types import SimpleNamespace
+
+    sphere = _sphere()
+    body = SimpleNamespace(vertices=sphere.vertices, faces=sphere.faces)
+    garment = SimpleNamespace(vertices=sphere.vertices * 1.1, faces=sphere.faces, uv=sphere.vertices[:, :2], uv_faces=sphere.faces)
+    texture = np.zeros((4, 4, 3), dtype=np.uint8)
+    meshes = avatar_meshes(body, [garment, garment, garment], garment_colors=[(0.1, 0.2, 0.3), None], garment_textures=[None, None, texture])
+    assert [m.color for m in meshes] == [SKIN, (0.1, 0.2, 0.3), GARMENT_PALETTE[1], GARMENT_PALETTE[2]]
+    assert meshes[3].texture is texture and meshes[1].texture is None
+    # Drawn together the outer garment hides the body; only the garment's colour shows.
+    hits = cast_rays(meshes[:2], _camera(meshes[:2], "front", 32, 32), device="cpu")
+    assert set(np.unique(hits.mesh)) == {-1, 1}
 
 
 def test_bad_input_is_rejected_with_a_message():
