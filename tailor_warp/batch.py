@@ -149,7 +149,8 @@ def run_batch(
 
     ``job`` is a callable ``job(prompt, out_dir, seed=seed) -> dict`` or its ``"module:function"``
     name, imported in each worker on first use (the default, :func:`tailor_warp.pipeline.generate`,
-    is never imported by the parent). Its returned dict goes into the manifest.
+    is never imported by the parent). A callable reaches spawned workers by reference, so it must
+    be defined at the top level of an importable module. Its returned dict goes into the manifest.
 
     Models load once per worker, not once per job: stage code keeps them in ``functools.cache``'d
     loaders that live as long as the worker process, and ``initializer`` (run once in each new

@@ -85,8 +85,8 @@ def test_missing_prompts_file(tmp_path):
 
 
 def test_kill_mid_batch_then_resume_runs_every_prompt_exactly_once(tmp_path, counts, monkeypatch):
-    """6 prompts, 2 workers, each ~1 s; the whole process group is SIGKILLed after 2 are done."""
-    monkeypatch.setenv("TAILOR_TEST_JOB_SECONDS", "1.0")
+    """6 prompts, 2 workers, each ~1.5 s; the whole process group is SIGKILLed after 2 are done."""
+    monkeypatch.setenv("TAILOR_TEST_JOB_SECONDS", "1.5")  # margin: the kill lands well inside jobs 3-4
     prompts = tmp_path / "prompts.txt"
     prompts.write_text("".join(f"prompt number {i}\n" for i in range(6)))
     out = tmp_path / "out"
@@ -225,4 +225,11 @@ def test_cli_exit_codes(tmp_path, counts, capsys):
 
 
 def _records(out: Path) -> list[dict]:
-    return _manifest_lines(out) if (out / MANIFEST).exists() else []
+    """The manifest's whole lines; a line being written as we read is left for the next look."""
+    if not (out / MANIFEST).exists():
+        return []
+    records = []
+    for line in (out / MANIFEST).read_text().splitlines(keepends=True):
+        if line.endswith("\n"):
+            records.append(json.loads(line))
+    return records
