@@ -177,7 +177,7 @@ HAIR_COLOR_WORDS: dict[str, tuple[float, float, float]] = {
     "black": (0.05, 0.04, 0.04), "jet-black": (0.03, 0.03, 0.03), "dark": (0.1, 0.07, 0.05),
     "brunette": (0.25, 0.15, 0.08), "brown": (0.3, 0.19, 0.1), "dark-brown": (0.16, 0.1, 0.06),
     "light-brown": (0.5, 0.35, 0.2), "chestnut": (0.45, 0.24, 0.12), "auburn": (0.55, 0.22, 0.1),
-    "red": (0.62, 0.2, 0.08), "ginger": (0.72, 0.33, 0.12), "redhead": (0.62, 0.2, 0.08),
+    "red": (0.65, 0.3, 0.15), "ginger": (0.72, 0.33, 0.12), "redhead": (0.65, 0.3, 0.15),
     "copper": (0.72, 0.38, 0.18),
     "blonde": (0.86, 0.73, 0.46), "blond": (0.86, 0.73, 0.46), "golden": (0.85, 0.65, 0.3),
     "dirty-blonde": (0.7, 0.58, 0.38), "strawberry-blonde": (0.85, 0.55, 0.38),
@@ -185,6 +185,10 @@ HAIR_COLOR_WORDS: dict[str, tuple[float, float, float]] = {
     "grey": (0.6, 0.6, 0.6), "gray": (0.6, 0.6, 0.6), "silver": (0.78, 0.78, 0.8), "white": (0.92, 0.92, 0.9),
     "salt-and-pepper": (0.45, 0.44, 0.43),
 }
+# Style words that name a haircut on their own ("a bob", "in a ponytail"); the others
+# ("curly", "straight") describe hair only next to a hair noun.
+HAIR_TEXTURE_WORDS: frozenset[str] = frozenset({"straight", "sleek", "wavy", "waves", "curly", "coily", "kinky", "crop"})
+HAIRCUT_WORDS: frozenset[str] = frozenset(HAIR_STYLE_WORDS) - HAIR_TEXTURE_WORDS
 # Hair words that also name a colour phrase ("blonde woman", "redhead").
 HAIR_COLOR_NOUNS: frozenset[str] = frozenset({"blonde", "blond", "brunette", "redhead"})
 

@@ -20,6 +20,7 @@ from importlib import resources
 from pathlib import Path
 
 from tailor_warp.errors import InputFileError, InvalidParameterError, unknown_name_error
+from tailor_warp.parse.lexicon import STOPWORDS
 from tailor_warp.parse.tokens import singular
 from tailor_warp.spec import GARMENT_CATEGORIES
 
@@ -134,10 +135,12 @@ def match_template(
 def _terms(word: str) -> list[str]:
     # "t-shirt" -> ["tshirt", "shirt"]; "trousers" -> ["trouser"]; single letters dropped.
     word = word.lower()
-    parts = [p for p in re.split(r"[^a-z0-9]+", word) if len(p) > 1]
+    if word in STOPWORDS:
+        return []
+    parts = [p for p in re.split(r"[^a-z0-9]+", word) if len(p) > 1 and p not in STOPWORDS]
     joined = re.sub(r"[^a-z0-9]+", "", word)
     terms = {singular(p) for p in parts}
-    if len(parts) > 1 or (joined and not parts):
+    if joined:
         terms.add(singular(joined))
     return sorted(terms)
 

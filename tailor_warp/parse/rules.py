@@ -216,9 +216,7 @@ def hair_spec(words: list[str], body: BodySpec) -> HairSpec:
             elif x in lexicon.COLORS and color is None:
                 color = lexicon.COLORS[x]
     for i, w in enumerate(words):
-        if w in lexicon.HAIR_STYLE_WORDS and w not in ("straight", "short", "crop", "sleek") and (
-                w in lexicon.HAIR_NOUNS or w in ("bald", "afro", "bob", "pixie", "mohawk", "buzz-cut", "crew-cut", "dreadlocks",
-                                                 "dreads", "locs", "cornrows", "braided", "plaits", "shaved", "bobbed")):
+        if w in lexicon.HAIRCUT_WORDS:
             style = lexicon.HAIR_STYLE_WORDS[w][0]
             length = length if style not in ("bald", "buzz") and length else lexicon.HAIR_STYLE_WORDS[w][1] or length
             described.append(w)
@@ -226,7 +224,7 @@ def hair_spec(words: list[str], body: BodySpec) -> HairSpec:
             color = lexicon.HAIR_COLOR_WORDS[w]
         if w in lexicon.FACIAL_HAIR_WORDS:
             facial = lexicon.FACIAL_HAIR_WORDS[w]
-            if facial == "beard" and i and words[i - 1] in ("long", "bushy", "thick", "big", "full"):
+            if facial == "beard" and any(x in ("long", "bushy", "thick", "big", "full") for x in words[max(i - 2, 0):i]):
                 facial = "full-beard"
             described += words[max(i - 1, 0):i + 1]
     if style in ("bald", "buzz"):

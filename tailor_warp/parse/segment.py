@@ -30,8 +30,16 @@ _CLOTH_WORDS = (
 _NOT_GARMENT_HEADS = (
     lexicon.PERSON_WORDS | lexicon.HAIR_NOUNS | lexicon.BODY_WORDS | lexicon.ACCESSORY_NOUNS
     | frozenset(lexicon.DECADE_WORDS) | lexicon.STOPWORDS | frozenset(lexicon.COLORS) | frozenset(lexicon.AGE_WORDS)
+    | frozenset(lexicon.GENDER_WORDS) | frozenset(lexicon.ETHNICITY_WORDS) | frozenset(lexicon.ETHNICITY_BLENDS)
+    | frozenset(lexicon.BUILD_WORDS) | frozenset(lexicon.HAIR_STYLE_WORDS) | frozenset(lexicon.HAIR_COLOR_WORDS)
+    | frozenset(lexicon.FACIAL_HAIR_WORDS) | {"half", "descent", "origin", "heritage"}
     | {"park", "street", "city", "room", "studio", "background", "front", "pose", "style", "fashion", "mood"}
 )
+
+
+# Words that make a phrase about the person, not about something worn ("short" and "skinny" can be either).
+_BODY_ONLY = (_NOT_GARMENT_HEADS - lexicon.STOPWORDS - frozenset(lexicon.COLORS) - frozenset(lexicon.FIT_PHRASES)
+              - frozenset(lexicon.SHORT_LONG_LENGTH))
 
 
 @dataclass
@@ -102,15 +110,15 @@ def _garment_runs(words: list[str]) -> list[tuple[int, int]]:
     return runs
 
 
-def _is_colorish(word: str) -> bool:
-    return word in lexicon.COLORS or word in lexicon.COLOR_MODIFIERS or word in lexicon.PATTERN_WORDS
+def _is_color(word: str) -> bool:
+    return word in lexicon.COLORS or word in lexicon.COLOR_MODIFIERS
 
 
 def _left_extent(words: list[str], head: int, limit: int) -> int:
     i = head
     while i > limit:
         w = words[i - 1]
-        if w in ("and", "or") and i - 2 >= limit and _is_colorish(words[i - 2]) and _is_colorish(words[i]):
+        if w in ("and", "or") and i - 2 >= limit and _is_color(words[i - 2]) and _is_color(words[i]):
             i -= 1  # "red and white striped shirt"
             continue
         if (w in PUNCTUATION or w in _LEFT_STOPS or w in lexicon.PERSON_WORDS or w in lexicon.HAIR_NOUNS
@@ -178,7 +186,7 @@ def _unknown_garments(words: list[str], mentions: list[Mention], accessories: li
         heads = [i for i in span if words[i].isalpha() and words[i] not in _NOT_GARMENT_HEADS
                  and words[i] not in lexicon.FIT_PHRASES and words[i] not in lexicon.PATTERN_WORDS
                  and words[i] not in lexicon.MATERIAL_WORDS and words[i] not in lexicon.COLOR_MODIFIERS]
-        if not heads or any(words[i] in _NOT_GARMENT_HEADS - lexicon.STOPWORDS - frozenset(lexicon.COLORS) for i in span):
+        if not heads or any(words[i] in _BODY_ONLY for i in span):
             continue
         head = heads[-1]
         start = _left_extent(words, head, s)

@@ -40,7 +40,7 @@ def normalize(text: str) -> str:
 
 def words(text: str) -> list[str]:
     """The prompt's words and punctuation, with number words as digits and phrases joined."""
-    return _digits(join_phrases(_TOKEN.findall(normalize(text))))
+    return _digits(join_phrases(_split_pairs(_TOKEN.findall(normalize(text)))))
 
 
 def singular(word: str) -> str:
@@ -71,6 +71,18 @@ def join_phrases(tokens: list[str]) -> list[str]:
         else:
             out.append(tokens[i])
             i += 1
+    return out
+
+
+def _split_pairs(tokens: list[str]) -> list[str]:
+    # "red-and-white" -> "red", "and", "white"; "salt-and-pepper" is a lexicon phrase and stays.
+    out: list[str] = []
+    for tok in tokens:
+        if "-and-" in tok and tok not in _phrase_vocabulary():
+            left, _, right = tok.partition("-and-")
+            out += [left, "and", right]
+        else:
+            out.append(tok)
     return out
 
 
