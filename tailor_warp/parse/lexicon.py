@@ -234,6 +234,10 @@ GARMENT_NOUNS: dict[str, tuple[str, str]] = {
     "boiler-suit": ("full", "boiler suit"), "romper": ("full", "romper"), "playsuit": ("full", "romper"),
     "onesie": ("full", "jumpsuit"), "coveralls": ("full", "overalls boiler suit"),
     "unitard": ("full", "jumpsuit"), "catsuit": ("full", "jumpsuit"), "bodysuit": ("full", "jumpsuit"),
+    "kimono": ("full", "gown robe dress"), "yukata": ("full", "gown robe dress"), "hanbok": ("full", "gown dress"),
+    "armor": ("full", "jumpsuit one piece"), "armour": ("full", "jumpsuit one piece"),
+    "swimsuit": ("full", "jumpsuit one piece"), "leotard": ("full", "jumpsuit one piece"),
+    "poncho": ("upper", "pullover hoodie"), "cape": ("upper", "pullover hoodie"), "shawl": ("upper", "pullover"),
     # two-word names, as the tokenizer joins them
     "sweat-pants": ("lower", "joggers trousers"), "track-pants": ("lower", "joggers trousers"),
     "hot-pants": ("lower", "shorts"), "polo-shirt": ("upper", "t-shirt short-sleeve"),
@@ -244,6 +248,7 @@ OUTFIT_NOUNS: dict[str, tuple[tuple[str, str], ...]] = {
     "tracksuit": (("upper", "sweatshirt"), ("lower", "joggers trousers")),
     **dict.fromkeys(("pyjamas", "pajamas"), (("upper", "long-sleeve shirt"), ("lower", "trousers"))),
     "scrubs": (("upper", "t-shirt short-sleeve"), ("lower", "trousers")),
+    "uniform": (("upper", "long-sleeve shirt"), ("lower", "trousers")),
 }
 # Things people wear that no template models; their phrases are dropped with a warning.
 ACCESSORY_NOUNS: frozenset[str] = frozenset(

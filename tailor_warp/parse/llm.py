@@ -362,7 +362,7 @@ def _matching_check(templates: list[Template], garments: list[dict[str, Any]]) -
             if by_name[name].category != garment["category"]:
                 raise ValueError(
                     f"template {name!r} is {by_name[name].category}, but the garment "
-                    f"'{garment['description']}' is {garment['category']}: pick a {garment['category']} template"
+                    f"'{garment['description']}' is {garment['category']}: choose a template of category {garment['category']!r}"
                 )
 
     return check

@@ -301,7 +301,8 @@ def _mention_garments(split: Decomposition, mention: Mention, templates: list[Te
     nouns = split.words[mention.head_start:mention.head_end]
     head = nouns[-1]
     if not mention.known:
-        match = match_template(phrase, [head], templates, None, matcher)
+        # Only the noun says what kind of thing it is: "short" must not make a spacesuit into shorts.
+        match = match_template([head], [head], templates, None, matcher)
         warnings.append(
             f"no garment template for '{head}': using the nearest, '{match.template.name}' "
             f"({match.template.category}); name a known garment to choose another"
