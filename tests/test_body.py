@@ -242,3 +242,19 @@ def test_arms_down_pose_lowers_the_arms_smoothly(adult):
     assert posed[:, 1].min() == pytest.approx(adult.vertices[:, 1].min(), abs=1e-6)  # legs untouched
     with pytest.raises(InvalidParameterError):
         arms_down_pose(adult, 1.5)
+
+
+def test_arms_down_keeps_forearms_and_hands_out_of_a_heavy_torso():
+    """Winding numbers (libigl) of the posed forearm/hand vertices against the rest body without arms."""
+    import igl
+
+    from tailor_warp.body.landmarks import dominant_in, subtree
+
+    body = build_body(BodySpec(phenotypes={"gender": 0.0, "weight": 1.0, "muscle": 1.0}))
+    sk = body.skeleton
+    arms = dominant_in(body.skin_joints, subtree(sk, "upperarm01_L") | subtree(sk, "upperarm01_R"))
+    forearms = dominant_in(body.skin_joints, subtree(sk, "lowerarm01_L") | subtree(sk, "lowerarm01_R"))
+    torso_faces = body.faces[~arms[body.faces].any(axis=1)]
+    posed = pose_body(body, arms_down_pose(body, 1.0))
+    winding = igl.fast_winding_number(body.vertices, torso_faces, posed[forearms])
+    assert np.abs(winding).max() < 0.5

@@ -28,7 +28,6 @@ class AnnyTopology:
     parents: np.ndarray  # (J,) int
     skin_joints: np.ndarray  # (V, K) int32, strongest influence first
     skin_weights: np.ndarray  # (V, K) float32, rows sum to 1
-    phenotype_labels: list[str]
     local_change_labels: list[str]
 
 
@@ -78,21 +77,16 @@ def anny_topology() -> AnnyTopology:
         parents=np.asarray(model.bone_parents, dtype=np.int64),
         skin_joints=np.where(weights > 0, indices, 0).astype(np.int32),
         skin_weights=weights.astype(np.float32),
-        phenotype_labels=list(model.phenotype_labels),
         local_change_labels=list(model.local_change_labels),
     )
 
 
 def blendshape_coefficients(phenotypes: dict[str, float], local_changes: dict[str, float]):
-    """Anny's blendshape coefficients (1, N) for full phenotype and local-change dictionaries."""
+    """Anny's blendshape coefficients (1, N) for a full phenotype dictionary and local changes."""
     import torch
 
-    model = anny_model()
     with torch.no_grad():
-        ph = model._parse_parameter_kwargs(phenotypes, model.phenotype_labels, 0.5, "phenotypes")
-        lc = model._parse_parameter_kwargs(local_changes, model.local_change_labels, 0.0, "local changes")
-        fa = model._parse_parameter_kwargs(None, model.facial_action_labels, 0.0, "facial actions")
-        return model._get_phenotype_blendshape_coefficients(ph, lc, fa)
+        return anny_model().get_phenotype_blendshape_coefficients(**phenotypes, local_changes=local_changes)
 
 
 def rest_up_coordinates(phenotypes: dict[str, float], local_changes: dict[str, float]) -> np.ndarray:
