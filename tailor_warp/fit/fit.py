@@ -1,0 +1,190 @@
+"""``fit_garment``: Tailor's geometry-aware deformation (section 3.3) of one garment on one body.
+
+Adam over the per-face Jacobians J of the garment minimizes
+
+    L = lambda_g L_guidance + lambda_coll L_coll + lambda_blk L_blk + lambda_sym L_sym
+        + lambda_lap L_lap + lambda_nc L_nc
+
+with vertices recovered from J by the template's prefactored Poisson system each iteration, so the
+topology and the UVs come out exactly as they went in: only positions change. As in the paper,
+everything happens in a frame where the garment spans [-1, 1] (the body gets the same transform),
+which is what the paper's loss weights and eps = 0.005 are tuned for. The frame keeps x = 0 fixed,
+so the symmetry plane stays the mirror plane of L_sym.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from tailor_warp.devices import resolve_device
+from tailor_warp.errors import InvalidMeshError, InvalidParameterError
+from tailor_warp.fit.cylinders import blocking_cylinders
+from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, target_errors
+from tailor_warp.fit.report import (
+    PENETRATION_TOLERANCE, FitReport, TargetResult, area_samples, flipped_faces, inside_cylinders,
+    mirror_error_mm, triangle_min_angle_deg,
+)
+from tailor_warp.fit.settings import MEASURE_WEIGHT, FitSettings
+from tailor_warp.fit.targets import resolve_targets
+from tailor_warp.kernels import (
+    blocking_loss, body_mesh, collision_loss, cylinders, jacobians_from_vertices, laplacian_loss,
+    normal_consistency_loss, poisson_system, sample_surface, signed_distance, surface_topology, symmetry_loss,
+    vertices_from_jacobians,
+)
+from tailor_warp.spec import GarmentSpec
+from tailor_warp.types import Body, Garment
+
+log = logging.getLogger(__name__)
+
+REPORT_SAMPLES = 50_000
+
+
+class Guidance(Protocol):
+    """What drives the shape: a loss of the normalized vertices at one iteration."""
+
+    def loss(self, vertices: torch.Tensor, faces: torch.Tensor, iteration: int, iterations: int) -> torch.Tensor: ...
+
+
+def normalization(vertices: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(center, scale)`` taking ``vertices`` into [-1, 1] by ``(v - center) / scale``; center x = 0."""
+    lo, hi = vertices.min(0), vertices.max(0)
+    center = np.array([0.0, 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])])
+    scale = float(max(np.abs(vertices[:, 0]).max(), 0.5 * (hi[1] - lo[1]), 0.5 * (hi[2] - lo[2])))
+    return center, scale
+
+
+def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidance: str | Guidance = "measure",
+                settings: FitSettings | None = None, progress: bool = False) -> tuple[Garment, FitReport]:
+    """The garment fitted to ``body`` and the report of the fit.
+
+    ``guidance`` is ``"measure"`` (targets from ``garment_spec.fit``) or an object with a
+    ``loss(vertices, faces, iteration, iterations)`` method, such as
+    :class:`tailor_warp.fit.ism.ISMGuidance`. L_sym is on when ``garment_spec.symmetric_geometry``.
+    """
+    settings = settings or FitSettings()
+    if settings.iterations < 0:
+        raise InvalidParameterError(f"fit iterations {settings.iterations} is negative: expected 0 or more")
+    if settings.samples < 1:
+        raise InvalidParameterError(f"fit samples {settings.samples} is not positive: expected at least 1")
+    if garment.category not in ("upper", "lower", "full"):
+        raise InvalidParameterError(f"garment category {garment.category!r} is unknown: expected upper, lower or full")
+    if not np.isfinite(garment.vertices).all():
+        raise InvalidMeshError(f"garment {garment.name!r} has NaN or infinite vertices: expected finite coordinates")
+    device = resolve_device(settings.device)
+    started = time.perf_counter()
+
+    template = np.asarray(garment.vertices, dtype=np.float64)
+    center, scale = normalization(template)
+    body_mesh_m = body_mesh(body.vertices, body.faces, device=device)
+    measures = GarmentMeasures(garment, body, body_mesh_m)
+    before = {k: float(v) for k, v in measures.measure(torch.as_tensor(template), seed=settings.seed).items()}
+    targets = resolve_targets(garment_spec.fit, body, before)
+    if isinstance(guidance, str):
+        if guidance != "measure":
+            raise InvalidParameterError(f"guidance {guidance!r} is not built in: expected 'measure' or a guidance object (ISMGuidance)")
+        guide: Guidance = MeasureGuidance(measures, targets, center, scale)
+        guidance_name = "measure"
+        weight = MEASURE_WEIGHT if settings.lambda_guidance is None else settings.lambda_guidance
+    else:
+        guide, guidance_name = guidance, type(guidance).__name__
+        weight = 1.0 if settings.lambda_guidance is None else settings.lambda_guidance
+
+    normalized = (template - center) / scale
+    ends, directions, radii, _ = blocking_cylinders(body, garment.category)
+    blockers = cylinders((ends - center) / scale, directions, radii / scale)
+    body_n = body_mesh((body.vertices - center) / scale, body.faces, device=device)
+    system = poisson_system(normalized, garment.faces, device=device)
+    topology = surface_topology(normalized, garment.faces, device=device)
+    faces = torch.as_tensor(garment.faces, dtype=torch.int64, device=device)
+    jacobians = jacobians_from_vertices(system, torch.as_tensor(normalized, dtype=torch.float32, device=device))
+    jacobians = jacobians.detach().requires_grad_(True)
+    optimizer = torch.optim.Adam([jacobians], lr=settings.lr)
+    symmetric = garment_spec.symmetric_geometry
+
+    terms: dict[str, torch.Tensor] = {}
+    with _progress(progress, settings.iterations, garment.name) as advance:
+        for it in range(settings.iterations):
+            v = vertices_from_jacobians(system, jacobians)
+            points, _, _ = sample_surface(v, faces, settings.samples, seed=settings.seed * 1_000_003 + it)
+            terms = {
+                "guidance": weight * guide.loss(v, faces, it, settings.iterations),
+                "coll": settings.lambda_coll * collision_loss(points, body_n, eps=settings.eps),
+                "blk": settings.lambda_blk * blocking_loss(points, blockers),
+                "lap": settings.lambda_lap * laplacian_loss(v, topology, kind=settings.laplacian),
+                "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
+            }
+            if symmetric:
+                terms["sym"] = settings.lambda_sym * symmetry_loss(points)
+            loss = sum(terms.values())
+            if not torch.isfinite(loss):
+                raise InvalidMeshError(f"fit of {garment.name!r} diverged at iteration {it} (loss {loss.item()}): "
+                                       "check the garment is roughly aligned with the body")
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            advance()
+        with torch.no_grad():
+            fitted_n = vertices_from_jacobians(system, jacobians).double().cpu().numpy()
+
+    fitted = fitted_n * scale + center
+    result = dataclasses.replace(garment, vertices=fitted)
+    after = {k: float(v) for k, v in measures.measure(torch.as_tensor(fitted), seed=settings.seed).items()}
+    seconds = time.perf_counter() - started
+    report = _report(garment, result, body_mesh_m, (ends, directions, radii), targets, before, after,
+                     measures.hem_perimeter0, symmetric, guidance_name, settings, seconds,
+                     {k: float(t.detach()) for k, t in terms.items()})
+    return result, report
+
+
+def _report(garment: Garment, fitted: Garment, body_m, blockers, targets, before, after, hem_perimeter0: float,
+            symmetric: bool, guidance: str, settings: FitSettings, seconds: float, losses: dict[str, float]) -> FitReport:
+    rng = np.random.default_rng(settings.seed + 1)
+    samples_before = area_samples(garment.vertices, garment.faces, REPORT_SAMPLES, rng)
+    samples_after = area_samples(fitted.vertices, fitted.faces, REPORT_SAMPLES, rng)
+    depth_before = -signed_distance(samples_before, body_m)
+    depth_after = -signed_distance(samples_after, body_m)
+    after_t = {k: torch.tensor(v) for k, v in after.items()}
+    errors = target_errors(after_t, targets, hem_perimeter0)
+    return FitReport(
+        template=garment.template, guidance=guidance, vertices=len(garment.vertices), faces=len(garment.faces),
+        iterations=settings.iterations, seconds=seconds, samples=settings.samples,
+        penetration_share=float((depth_after > PENETRATION_TOLERANCE).mean()),
+        penetration_max_mm=float(max(depth_after.max(), 0.0) * 1000.0),
+        penetration_share_before=float((depth_before > PENETRATION_TOLERANCE).mean()),
+        blocked_share=float(inside_cylinders(samples_after, *blockers).mean()),
+        blocked_share_before=float(inside_cylinders(samples_before, *blockers).mean()),
+        symmetry_error_mm=mirror_error_mm(samples_after) if symmetric else None,
+        min_angle_before_deg=triangle_min_angle_deg(garment.vertices, garment.faces),
+        min_angle_after_deg=triangle_min_angle_deg(fitted.vertices, fitted.faces),
+        flipped_faces=flipped_faces(garment.vertices, fitted.vertices, garment.faces),
+        targets=[TargetResult(t.kind, t.source, t.value, before[t.kind], after[t.kind],
+                              abs(float(errors[t.kind])) * 100.0) for t in targets],
+        final_losses=losses,
+    )
+
+
+class _progress:
+    """A rich progress bar over the iterations when asked for (a no-op otherwise)."""
+
+    def __init__(self, enabled: bool, total: int, name: str) -> None:
+        self.enabled, self.total, self.name = enabled, total, name
+
+    def __enter__(self):
+        if not self.enabled:
+            return lambda: None
+        from rich.progress import Progress
+
+        self.bar = Progress(transient=True)
+        self.bar.__enter__()
+        task = self.bar.add_task(f"fitting {self.name}", total=self.total)
+        return lambda: self.bar.advance(task)
+
+    def __exit__(self, *exc) -> None:
+        if self.enabled:
+            self.bar.__exit__(*exc)

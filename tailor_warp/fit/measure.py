@@ -1,0 +1,147 @@
+"""Measurement guidance, the offline default: the garment's own measurements pulled to the targets.
+
+Every measurement is a differentiable function of the garment's vertices (meters, torch) read off
+its labelled boundary loops or its surface samples:
+
+- ``hem_height``: mean height above the floor of the vertices of every ``hem*`` loop.
+- ``sleeve_end``: mean over ``cuff*`` loops of the loop centroid's position along its arm, as arc
+  length from the shoulder over the elbow to the wrist (projected onto the nearer bone).
+- ``ease``: mean signed distance to the body of surface samples in the fitted band (see
+  :mod:`tailor_warp.fit.targets`); the distance's gradient is the unit vector from the closest
+  body point, held fixed, which is exact.
+- ``flare``: summed perimeter of the hem loops over the template's.
+- ``neckline_depth``: neck base height minus a soft minimum (5 mm temperature) of the heights of
+  the ``neck*`` loop vertices in front of the neck.
+
+The loss is the sum of squared errors in the fit's normalized units (error / scale; flare's error
+as a hem circumference), so each target weighs like a distance in the frame the other losses use.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import warp as wp
+
+from tailor_warp.fit.targets import Target
+from tailor_warp.kernels import BodyMesh, sample_surface
+from tailor_warp.kernels.collision import query_closest
+from tailor_warp.types import Body, Garment
+
+EASE_SAMPLES = 4000
+NECK_SOFTMIN = 0.005
+
+
+def loops_labelled(garment: Garment, prefix: str) -> list[tuple[str, np.ndarray]]:
+    """``(label, loop)`` for every boundary loop whose label starts with ``prefix``."""
+    return [(label, np.asarray(loop)) for label, loops in garment.boundaries.items()
+            if label.startswith(prefix) for loop in loops if len(loop) >= 3]
+
+
+def ease_band(body: Body, category: str) -> tuple[float, float, float]:
+    """``(low, high, half_width)``: the fitted band's heights and the |x| bound that leaves out arms."""
+    m = body.measurements
+    floor = float(body.vertices[:, 1].min())
+    low, high = {"upper": ("waist_height", "bust_height"), "lower": ("hip_height", "waist_height"),
+                 "full": ("hip_height", "bust_height")}[category]
+    half_width = 0.4 * m["shoulder_width"]
+    return floor + m[low], floor + m[high], half_width
+
+
+class GarmentMeasures:
+    """The measurements of one garment on one body, as differentiable functions of its vertices."""
+
+    def __init__(self, garment: Garment, body: Body, body_mesh: BodyMesh) -> None:
+        self.body_mesh = body_mesh
+        self.floor = float(body.vertices[:, 1].min())
+        self.faces = torch.as_tensor(garment.faces, dtype=torch.int64)
+        hems = loops_labelled(garment, "hem")
+        self.hem_loops = [torch.as_tensor(loop, dtype=torch.int64) for _, loop in hems]
+        self.hem_vertices = torch.cat(self.hem_loops) if hems else None
+        lm = body.landmarks
+        self.cuffs = []
+        for label, loop in loops_labelled(garment, "cuff"):
+            side = "left" if label.endswith("left") else "right" if label.endswith("right") else \
+                ("left" if garment.vertices[loop, 0].mean() > 0 else "right")  # the body's left is +X
+            arm = np.stack([lm[f"shoulder_{side}"], lm[f"elbow_{side}"], lm[f"wrist_{side}"]])
+            self.cuffs.append((torch.as_tensor(loop, dtype=torch.int64), torch.as_tensor(arm)))
+        neck = [loop for _, loop in loops_labelled(garment, "neck")]
+        self.neck_base = lm["neck_base"]
+        front = [loop[garment.vertices[loop, 2] > self.neck_base[2]] for loop in neck]
+        front = [f for f in front if len(f)]
+        self.neck_front = torch.as_tensor(np.concatenate(front), dtype=torch.int64) if front else None
+        self.band = ease_band(body, garment.category)
+        self.hem_perimeter0 = float(self.hem_perimeter(torch.as_tensor(garment.vertices))) if hems else 0.0
+
+    def hem_perimeter(self, v: torch.Tensor) -> torch.Tensor:
+        return sum((v[loop] - v[loop.roll(-1)]).norm(dim=1).sum() for loop in self.hem_loops)
+
+    def measure(self, v: torch.Tensor, seed: int = 0) -> dict[str, torch.Tensor]:
+        """Every measurement this garment has, from vertices ``v`` (V, 3) in meters."""
+        out: dict[str, torch.Tensor] = {}
+        if self.hem_vertices is not None:
+            out["hem_height"] = v[self.hem_vertices, 1].mean() - self.floor
+            out["flare"] = self.hem_perimeter(v) / self.hem_perimeter0
+        if self.cuffs:
+            out["sleeve_end"] = torch.stack([_arc_position(v[loop].mean(0), arm.to(v)) for loop, arm in self.cuffs]).mean()
+        if self.neck_front is not None:
+            y = v[self.neck_front, 1]
+            softmin = -NECK_SOFTMIN * torch.logsumexp(-y / NECK_SOFTMIN, dim=0)
+            out["neckline_depth"] = float(self.neck_base[1]) - softmin
+        ease = self.ease(v, seed)
+        if ease is not None:
+            out["ease"] = ease
+        return out
+
+    def ease(self, v: torch.Tensor, seed: int) -> torch.Tensor | None:
+        points, _, _ = sample_surface(v, self.faces.to(v.device), EASE_SAMPLES, seed=seed)
+        low, high, half_width = self.band
+        keep = (points[:, 1] > low) & (points[:, 1] < high) & (points[:, 0].abs() < half_width)
+        if int(keep.sum()) == 0:
+            return None
+        p = points[keep]
+        closest, signs = query_closest(wp.array(p.detach().cpu().numpy().astype(np.float32), dtype=wp.vec3,
+                                                device=self.body_mesh.device), self.body_mesh)
+        c = torch.as_tensor(closest.numpy(), dtype=v.dtype, device=v.device)
+        s = torch.as_tensor(signs.numpy(), dtype=v.dtype, device=v.device)
+        return (s * (p - c).norm(dim=1)).mean()
+
+
+def _arc_position(point: torch.Tensor, arm: torch.Tensor) -> torch.Tensor:
+    """Arc length from ``arm[0]`` of ``point`` projected onto the polyline ``arm`` (shoulder, elbow, wrist)."""
+    best, offset = None, arm.new_zeros(())
+    for a, b in zip(arm[:-1], arm[1:]):
+        axis = b - a
+        length = axis.norm()
+        t = ((point - a) * axis).sum() / length  # distance along this bone, unclamped
+        distance = (point - (a + axis * (t / length).clamp(0, 1))).norm()
+        if best is None or distance < best[0]:
+            best = (distance, offset + t)
+        offset = offset + length
+    return best[1]
+
+
+def target_errors(measured: dict[str, torch.Tensor], targets: list[Target], hem_perimeter0: float) -> dict[str, torch.Tensor]:
+    """Signed error of each target in meters (flare as hem circumference)."""
+    errors = {}
+    for t in targets:
+        value = measured[t.kind]
+        errors[t.kind] = (value - t.value) * (hem_perimeter0 if t.kind == "flare" else 1.0)
+    return errors
+
+
+class MeasureGuidance:
+    """L_guidance from measurement targets (see the module docstring); vertices come normalized."""
+
+    def __init__(self, measures: GarmentMeasures, targets: list[Target], center: np.ndarray, scale: float) -> None:
+        self.measures = measures
+        self.targets = targets
+        self.center = torch.as_tensor(center)
+        self.scale = float(scale)
+
+    def loss(self, vertices: torch.Tensor, faces: torch.Tensor, iteration: int, iterations: int) -> torch.Tensor:
+        if not self.targets:
+            return vertices.new_zeros(())
+        v = vertices * self.scale + self.center.to(vertices)
+        errors = target_errors(self.measures.measure(v, seed=iteration), self.targets, self.measures.hem_perimeter0)
+        return sum((e / self.scale) ** 2 for e in errors.values())

@@ -1,0 +1,109 @@
+"""The fit report: what the fit achieved, measured independently of the losses it minimized.
+
+Penetration and blocking are counted on fresh surface samples in meters (signed distance from the
+body's BVH, blocking by the cylinder test in numpy); symmetry as the mean distance (mm) from each
+sample's mirror image to its nearest sample (scipy's KD-tree); triangle quality from the corner
+angles; a face counts as flipped when its normal turned more than 90 degrees from the template's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+PENETRATION_TOLERANCE = 0.002  # meters: deeper than this counts as penetrating
+
+
+@dataclass
+class TargetResult:
+    """One measurement target after the fit (lengths in meters, flare as a ratio)."""
+
+    kind: str
+    source: str
+    target: float
+    before: float
+    after: float
+    error_cm: float
+
+
+@dataclass
+class FitReport:
+    """Figures of one fit; ``to_dict()`` is what report.json stores under the garment's name."""
+
+    template: str
+    guidance: str
+    vertices: int
+    faces: int
+    iterations: int
+    seconds: float
+    samples: int
+    penetration_share: float  # of samples more than 2 mm inside the body
+    penetration_max_mm: float
+    penetration_share_before: float
+    blocked_share: float  # of samples inside a blocking cylinder
+    blocked_share_before: float
+    symmetry_error_mm: float | None  # None when the spec does not ask for symmetric geometry
+    min_angle_before_deg: float
+    min_angle_after_deg: float
+    flipped_faces: int
+    targets: list[TargetResult] = field(default_factory=list)
+    final_losses: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def triangle_min_angle_deg(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """The smallest corner angle of the mesh, in degrees."""
+    p = vertices[faces]
+    angles = []
+    for k in range(3):
+        a = p[:, (k + 1) % 3] - p[:, k]
+        b = p[:, (k + 2) % 3] - p[:, k]
+        cos = (a * b).sum(1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
+        angles.append(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    return float(np.min(angles))
+
+
+def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    p = vertices[faces]
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+
+
+def flipped_faces(before: np.ndarray, after: np.ndarray, faces: np.ndarray) -> int:
+    """Faces whose normal turned by more than 90 degrees during the fit."""
+    return int(((face_normals(before, faces) * face_normals(after, faces)).sum(1) < 0).sum())
+
+
+def inside_cylinders(points: np.ndarray, ends: np.ndarray, directions: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Boolean (N,): the point is inside at least one semi-infinite cylinder."""
+    inside = np.zeros(len(points), dtype=bool)
+    for e, d, r in zip(ends, directions, radii):
+        rel = points - e
+        t = rel @ d
+        radial = np.linalg.norm(rel - t[:, None] * d, axis=1)
+        inside |= (t > 0) & (radial < r)
+    return inside
+
+
+def mirror_error_mm(points: np.ndarray) -> float:
+    """Mean distance (mm) from each point's mirror image across x = 0 to the nearest point."""
+    mirrored = points * np.array([-1.0, 1.0, 1.0])
+    distance, _ = cKDTree(points).query(mirrored)
+    return float(distance.mean() * 1000.0)
+
+
+def area_samples(vertices: np.ndarray, faces: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` points drawn uniformly by area on the mesh (numpy; independent of the Warp sampler)."""
+    p = vertices[faces]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    face = rng.choice(len(faces), size=n, p=area / area.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    w = np.stack([1 - s, s * (1 - r2), s * r2], axis=1)
+    return (p[face] * w[:, :, None]).sum(1)

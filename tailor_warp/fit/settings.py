@@ -1,0 +1,36 @@
+"""The fit's settings: Tailor's defaults (section 4.1) and the measurement guidance weight."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# Measurement targets are squared normalized errors: with the garment's half-size near 0.5 m, a
+# 1 cm miss is (0.02)^2 = 4e-4, so 1e5 makes it cost 40, like 1 % of the samples 8 mm deep under
+# lambda_coll; the targets then hold to a few millimetres without overriding collisions.
+MEASURE_WEIGHT = 1e5
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Loss weights, sampling and optimizer settings of :func:`tailor_warp.fit.fit_garment`.
+
+    Distances (``eps``) are in the normalized frame where the garment spans [-1, 1]. The paper's
+    values: lambda_coll 5e5, lambda_blk 1e5, lambda_lap = lambda_nc 2e4, lambda_sym 5e5 (when the
+    geometry is symmetric), eps 0.005, 50 000 samples, Adam at lr 0.002 for 600 iterations.
+    ``lambda_guidance`` scales the guidance loss; None means 1 for ISM (Eq. 1 has no weight) and
+    ``MEASURE_WEIGHT`` for measurement targets.
+    """
+
+    iterations: int = 600
+    lr: float = 0.002
+    samples: int = 50_000
+    eps: float = 0.005
+    lambda_coll: float = 5e5
+    lambda_blk: float = 1e5
+    lambda_sym: float = 5e5
+    lambda_lap: float = 2e4
+    lambda_nc: float = 2e4
+    lambda_guidance: float | None = None
+    laplacian: str = "uniform"
+    seed: int = 0
+    device: str | None = None
