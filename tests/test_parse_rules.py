@@ -14,8 +14,6 @@ from tailor_warp.parse import match_template, parse_prompt, template_library
 from tailor_warp.parse.tokens import words
 from tailor_warp.spec import AvatarSpec, GarmentSpec, HairSpec, avatar_spec_json_schema
 
-jsonschema = pytest.importorskip("jsonschema")
-
 LONG_PROMPT = (
     "A confident woman in her early thirties with shoulder-length wavy brown hair. She is tall and athletic. "
     "She wears a fitted navy blazer over a white top, paired with a grey pencil skirt that ends just above the knee."
@@ -26,6 +24,7 @@ LONG_PROMPT = (
 
 
 def test_schema_is_a_valid_draft_2020_12_schema_and_accepts_parsed_specs():
+    jsonschema = pytest.importorskip("jsonschema")  # an independent validator of our schema
     schema = avatar_spec_json_schema()
     jsonschema.Draft202012Validator.check_schema(schema)
     for prompt in (LONG_PROMPT, "an astronaut in a spacesuit", "a man", "a girl in a red polka-dot dress, 5 cm longer"):
@@ -50,6 +49,7 @@ def test_schema_is_a_valid_draft_2020_12_schema_and_accepts_parsed_specs():
     ],
 )
 def test_schema_and_from_dict_reject_the_same_bad_specs(patch):
+    jsonschema = pytest.importorskip("jsonschema")
     data = {**AvatarSpec().to_dict(), **patch}
     data = json.loads(json.dumps(data))
     with pytest.raises(jsonschema.ValidationError):
