@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "parse": ("tailor_warp.parse.command", "parse a prompt into an AvatarSpec (rules offline, or an LLM endpoint)"),
     "batch": ("tailor_warp.batch_command", "generate one avatar per prompt of a file, resumable, in parallel"),
     "body": ("tailor_warp.body.command", "build a body (Anny) and write it as a USD avatar"),
+    "templates": ("tailor_warp.garments.command", "list, build and import garment templates"),
 }
 
 

@@ -1,0 +1,301 @@
+"""The built-in garment designs: half patterns graded by the body's sizes and design parameters.
+
+Three families share their pieces: *tops* (a bodice front and back, optional sleeves, a length
+that runs from the hip down to the floor, so dresses are long tops), *trousers* (a front and a
+back panel per leg, joined at the crotch) and *skirts* (a front and a back panel flaring from the
+waist). A jumpsuit is a sleeveless top sewn to trousers at the waist.
+
+Every design parameter has a default in ``templates/manifest.json``; numbers are meters unless
+named otherwise. Lengths are named levels of the body (``hip``, ``knee``, ``ankle``...) so one
+design fits every body; ``length_offset`` moves the hem from there (positive is longer).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tailor_warp.errors import InvalidParameterError, check_range, unknown_name_error
+from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, curve, line
+from tailor_warp.garments.sizing import Sizes
+
+HEM_LEVELS = ("waist", "high_hip", "hip", "crotch", "thigh", "above_knee", "knee", "midi", "calf", "ankle")
+SLEEVE_LENGTHS = ("none", "cap", "short", "elbow", "three_quarter", "wrist")
+FLOOR_CLEARANCE = 0.03  # m: the longest hem stays this far above the floor (and the feet)
+
+
+def hem_height(sizes: Sizes, level: str, offset: float) -> float:
+    h = sizes.heights
+    knee, ankle = h["knee"] + 0.03, h["ankle"] + 0.05
+    heights = {
+        "waist": h["waist"], "high_hip": 0.5 * (h["waist"] + h["hip"]), "hip": h["hip"] - 0.03,
+        "crotch": h["crotch"] - 0.03, "thigh": 0.5 * (h["crotch"] + knee), "above_knee": knee + 0.08,
+        "knee": knee, "midi": knee - 0.35 * (knee - ankle), "calf": knee - 0.6 * (knee - ankle), "ankle": ankle,
+    }
+    if level not in heights:
+        raise unknown_name_error("garment length", level, HEM_LEVELS)
+    return max(heights[level] - offset, FLOOR_CLEARANCE)
+
+
+def _flip(edges: list[Edge]) -> list[Edge]:
+    """The mirror image u -> -u of a counter-clockwise outline, still counter-clockwise."""
+    return [Edge(e.name, e.controls[::-1] * [-1.0, 1.0]) for e in reversed(edges)]
+
+
+def _torso_girths(sizes: Sizes, ease: float, waist_shaping: float, hem_y: float, hem_girth: float):
+    """(levels, girths) of a top's ring: chest girth above the armpits, the body's shape below."""
+    h, g = sizes.heights, sizes.girths
+    chest = g["chest"] + ease
+    waist = max(g["waist"] + ease, chest - waist_shaping * (chest - g["waist"] - ease * 0.5))
+    hip = max(g["hip"] + ease, waist)
+    levels = [h["chest"], h["waist"], h["hip"]]
+    girths = [chest, waist, hip]
+    if hem_y < h["hip"]:
+        levels.append(hem_y)
+        girths.append(hem_girth)
+    order = np.argsort(levels)
+    return np.asarray(levels, dtype=float)[order], np.asarray(girths, dtype=float)[order]
+
+
+def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | None = None) -> Pattern:
+    """A bodice front and back cut on the fold, with optional set-in sleeves.
+
+    ``hem_y`` overrides the design's length (a jumpsuit's bodice ends at its waist seam).
+    """
+    h = sizes.heights
+    ease = design["ease"]
+    if hem_y is None:
+        hem_y = hem_height(sizes, design["length"], design["length_offset"])
+        if hem_y > h["waist"] - 0.05:
+            raise InvalidParameterError(f"{name} length {design['length']!r} is too short for a top: expected 'hip' or longer")
+    hip_g = sizes.girths["hip"] + ease
+    hem_g = hip_g * max(1.0, design["flare"])
+    levels, girths = _torso_girths(sizes, ease, design["waist_shaping"], hem_y, hem_g)
+    ring = lambda y: float(np.interp(y, levels, girths)) / 4.0  # noqa: E731 - a half panel is a quarter ring
+
+    sx, sy = sizes.shoulder_point
+    nx, ny = sizes.neck_point
+    nx += design["neck_width"]
+    if design["strap_width"] > 0:  # sleeveless: the shoulder narrows to a strap
+        sx = min(sx, nx + design["strap_width"])
+    sleeve = design["sleeve"]
+    if sleeve not in SLEEVE_LENGTHS:
+        raise unknown_name_error("sleeve length", sleeve, SLEEVE_LENGTHS)
+    bicep = sizes.girths["bicep"] + design["sleeve_ease"]
+    # with a sleeve, the armhole must be long enough to take the sleeve's width
+    depth = max(0.10, 0.55 * bicep) if sleeve != "none" else design["armhole_depth"]
+    shoulder_y = sy
+    pit_y = shoulder_y - depth
+    pit_w = ring(pit_y)
+    waist_y = h["waist"]
+
+    def half(neck_depth: float, back: bool) -> list[Edge]:
+        w_hem = ring(hem_y)
+        edges = [line("hem", (0.0, hem_y), (w_hem, hem_y))]
+        if hem_y < waist_y - 0.05:
+            edges.append(curve("side_lower", (w_hem, hem_y), (ring(h["hip"]), min(h["hip"], 0.5 * (hem_y + waist_y))), (ring(waist_y), waist_y)))
+            mid = 0.5 * (waist_y + pit_y)
+            edges.append(curve("side_upper", (ring(waist_y), waist_y), (ring(mid), mid), (pit_w, pit_y)))
+        else:
+            edges.append(line("side_upper", (w_hem, hem_y), (pit_w, pit_y)))
+        edges.append(curve("armhole", (pit_w, pit_y), (sx - 0.01, pit_y + 0.35 * depth), (sx, shoulder_y - 0.03), (sx, shoulder_y)))
+        neck_y = ny
+        edges.append(line("shoulder", (sx, shoulder_y), (nx, neck_y)))
+        edges.append(curve("neck", (nx, neck_y), (nx, neck_y - neck_depth), (0.0, neck_y - neck_depth)))
+        edges.append(line("fold", (0.0, neck_y - neck_depth), (0.0, hem_y)))
+        return _flip(edges) if back else edges
+
+    front = Panel("front", half(design["neckline"], back=False), Placement("torso", "center", 0.0, levels=levels, girths=girths), fold="fold")
+    back = Panel("back", half(design["back_neckline"], back=True), Placement("torso", "center", 0.5, levels=levels, girths=girths), fold="fold")
+    panels = [front, back]
+    sides = [e.name for e in front.edges if e.name.startswith("side")]
+    seams = [Seam(("front", s), ("back", s)) for s in sides] + [Seam(("front", "shoulder"), ("back", "shoulder"))]
+    boundaries = {("front", "hem"): "hem", ("back", "hem"): "hem", ("front", "neck"): "neck", ("back", "neck"): "neck"}
+    if sleeve == "none":
+        boundaries[("front", "armhole")] = "armhole"
+        boundaries[("back", "armhole")] = "armhole"
+    else:
+        panels.append(_sleeve(sizes, front.edge("armhole").length(), back.edge("armhole").length(), bicep, sleeve, design))
+        seams += [Seam(("sleeve", "cap_front"), ("front", "armhole")), Seam(("sleeve", "cap_back"), ("back", "armhole")),
+                  Seam(("sleeve", "underarm_front"), ("sleeve", "underarm_back"))]
+        boundaries[("sleeve", "cuff")] = "cuff"
+    return Pattern(name, category, panels, seams, boundaries, dict(design))
+
+
+def _arm_length(sizes: Sizes, sleeve: str) -> float:
+    s, e, w = sizes.arm_axis
+    upper, fore = float(np.linalg.norm(e - s)), float(np.linalg.norm(w - e))
+    return {"cap": 0.45 * upper, "short": 0.8 * upper, "elbow": upper, "three_quarter": upper + 0.55 * fore,
+            "wrist": upper + fore - 0.02}[sleeve]
+
+
+def _cap_edge(name: str, half_width: float, height: float, sign: float) -> Edge:
+    """One half of a sleeve cap, from the underarm (sign * half_width, 0) up to its crown (0, height)."""
+    return curve(name, (sign * half_width, 0.0), (sign * half_width * 0.55, 0.15 * height), (sign * half_width * 0.35, height), (0.0, height))
+
+
+def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sleeve: str, design: dict) -> Panel:
+    """A set-in sleeve for the left arm: a cap whose two halves match the armhole, tapering to the cuff.
+
+    The panel's centre line runs along the top of the arm; seen from outside, the back of the arm
+    is at +u. The cap height is solved (bisection) so a cap half is as long as its armhole half.
+    """
+    half_w = 0.5 * bicep
+    shoulder, elbow, _ = sizes.arm_axis
+    tip = np.array([sizes.shoulder_point[0], sizes.shoulder_point[1], shoulder[2]])
+    axis = (shoulder - elbow) / np.linalg.norm(shoulder - elbow)
+    crown_level = float((tip - shoulder) @ axis)  # arm level of the shoulder tip, past the joint
+    target = 0.5 * (front_hole + back_hole)
+    lo, hi = 0.0, 0.6
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _cap_edge("c", half_w, mid, 1.0).length() < target else (lo, mid)
+    cap_h = max(0.03, 0.5 * (lo + hi))
+    base = crown_level - cap_h
+    cuff_level = min(-_arm_length(sizes, sleeve), base - 0.04)
+    full = _arm_length(sizes, "wrist")
+    taper = min(1.0, -cuff_level / full)
+    cuff_girth = max(bicep + taper * (sizes.girths["wrist"] - sizes.girths["bicep"]), sizes.girths["wrist"] + design["sleeve_ease"] + 0.04)
+    hw = 0.5 * cuff_girth
+    v_cuff = cuff_level - base
+    edges = [
+        line("cuff", (-hw, v_cuff), (hw, v_cuff)),
+        line("underarm_back", (hw, v_cuff), (half_w, 0.0)),
+        _cap_edge("cap_back", half_w, cap_h, 1.0),
+        Edge("cap_front", _cap_edge("c", half_w, cap_h, -1.0).controls[::-1]),
+        line("underarm_front", (-half_w, 0.0), (-hw, v_cuff)),
+    ]
+    levels = np.array([cuff_level, base, crown_level + 0.1])
+    girths = np.array([cuff_girth, bicep, bicep])
+    return Panel("sleeve", edges, Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths))
+
+
+def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: float | None = None) -> Pattern:
+    """A front and a back panel for the left leg, joined to the right leg along the crotch curves.
+
+    Panel u = 0 is the leg's crease; the front's outer side is at +u. The back takes the larger
+    share of the seat and thigh, as trousers are cut.
+    """
+    h, g = sizes.heights, sizes.girths
+    ease = design["ease"]
+    top_y = waist_y if waist_y is not None else h["waist"] - design["rise_drop"]
+    hem_y = hem_height(sizes, design["length"], design["length_offset"])
+    crotch_y = h["crotch"] - design["crotch_drop"]
+    if hem_y > crotch_y - 0.06:
+        raise InvalidParameterError(f"{name} length {design['length']!r} is above the crotch: expected 'thigh' or longer")
+    hip_y = min(h["hip"], top_y - 0.04)
+    waist = float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + 0.5 * ease + 0.02
+    seat = max(g["hip"] + ease, waist)
+    knee_y, ankle_y = h["knee"], h["ankle"]
+    leg_levels = np.array([ankle_y, knee_y, crotch_y - 0.03, crotch_y + 0.1])
+    leg_girths = np.array([g["ankle"] + ease + 0.10, g["knee"] + ease + 0.05, g["thigh"] + ease, g["thigh"] + ease])
+    thigh = leg_girths[2]
+    hem = max(float(np.interp(hem_y, leg_levels, leg_girths)) * design["flare"], g["ankle"] + 0.1)
+    leg_girths = np.where(leg_levels <= hem_y, hem, leg_girths)
+    leg_levels = np.concatenate([[hem_y], leg_levels[leg_levels > hem_y]])
+    leg_girths = np.concatenate([[hem], leg_girths[-len(leg_levels) + 1:]])
+
+    def half(share: float, ext: float) -> list[Edge]:
+        v = lambda y: y - top_y  # noqa: E731 - panel v is height below the waist seam
+        w_leg, w_hem = share * thigh, share * hem
+        inner = -0.5 * w_leg  # the centre front/back line above the crotch
+        outer_hip = max(0.5 * seat * share + inner, 0.5 * w_leg)
+        outer_top = max(0.25 * waist + inner, 0.5 * w_leg - 0.03)
+        cx = inner - ext
+        return [
+            line("hem", (-0.5 * w_hem, v(hem_y)), (0.5 * w_hem, v(hem_y))),
+            curve("outseam", (0.5 * w_hem, v(hem_y)), (0.5 * w_leg, v(crotch_y)), (outer_hip, v(hip_y)), (outer_top, 0.0)),
+            line("waist", (outer_top, 0.0), (inner, 0.0)),
+            curve("crotch", (inner, 0.0), (inner, v(hip_y)), (inner - 0.2 * ext, v(crotch_y)), (cx, v(crotch_y))),
+            curve("inseam", (cx, v(crotch_y)), (-0.5 * w_leg, v(crotch_y) - 0.08), (-0.5 * w_hem, v(hem_y))),
+        ]
+
+    front_share, back_share = 0.45, 0.55
+    hip_levels = np.array([crotch_y, hip_y, top_y])
+    hip_girths = np.array([seat, seat, waist])
+    common = dict(part="leg", anchor="span", v0=top_y, levels=leg_levels, girths=leg_girths,
+                  hip_blend=(crotch_y - 0.02, hip_y), hip_levels=hip_levels, hip_girths=hip_girths)
+    front = Panel("front_leg", half(front_share, 0.04),
+                  Placement(turn=-0.5 * front_share, turn_end=0.5 * front_share, hip_turns=(0.0, 0.25), **common))
+    back = Panel("back_leg", _flip(half(back_share, 0.07)),
+                 Placement(turn=0.5 * front_share, turn_end=1.0 - 0.5 * front_share, hip_turns=(0.25, 0.5), **common))
+    seams = [Seam(("front_leg", "outseam"), ("back_leg", "outseam")), Seam(("front_leg", "inseam"), ("back_leg", "inseam")),
+             Seam(("front_leg", "crotch"), ("front_leg", "crotch")), Seam(("back_leg", "crotch"), ("back_leg", "crotch"))]
+    boundaries = {("front_leg", "hem"): "hem", ("back_leg", "hem"): "hem",
+                  ("front_leg", "waist"): "waist", ("back_leg", "waist"): "waist"}
+    return Pattern(name, category, [front, back], seams, boundaries, dict(design))
+
+
+def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
+    """A front and a back panel cut on the fold, from the waist to the hem, flared by ``flare``."""
+    h, g = sizes.heights, sizes.girths
+    ease = design["ease"]
+    top_y = h["waist"] - design["rise_drop"]
+    hem_y = hem_height(sizes, design["length"], design["length_offset"])
+    if hem_y > h["hip"] - 0.05:
+        raise InvalidParameterError(f"{name} length {design['length']!r} is too short for a skirt: expected 'crotch' or longer")
+    waist = float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + 0.5 * ease + 0.02
+    hip_y = min(h["hip"], top_y - 0.06)
+    hip = max(g["hip"] + ease, waist)
+    # a narrow hem still has to pass around both legs
+    hem = max(hip * design["flare"], 2.0 * g["knee"] + 0.12)
+    levels = np.array([hem_y, hip_y, top_y])
+    girths = np.array([hem, hip, waist])
+
+    def half() -> list[Edge]:
+        w_top, w_hip, w_hem = waist / 4, hip / 4, hem / 4
+        # the hem is cut straight (not raised at the sides as a flared skirt usually is) because
+        # the panel is spread over its ring level by level; relaxing evens it out
+        return [
+            line("hem", (0.0, hem_y), (w_hem, hem_y)),
+            curve("side", (w_hem, hem_y), (w_hip + 0.3 * (w_hem - w_hip), hip_y - 0.05), (w_hip, hip_y), (w_top, top_y)),
+            line("waist", (w_top, top_y), (0.0, top_y)),
+            line("fold", (0.0, top_y), (0.0, hem_y)),
+        ]
+
+    common = dict(part="torso", anchor="span", levels=levels, girths=girths)
+    front = Panel("front", half(), Placement(turn=0.0, turn_end=0.25, **common), fold="fold")
+    back = Panel("back", _flip(half()), Placement(turn=0.25, turn_end=0.5, **common), fold="fold")
+    seams = [Seam(("front", "side"), ("back", "side"))]
+    boundaries = {("front", "hem"): "hem", ("back", "hem"): "hem", ("front", "waist"): "waist", ("back", "waist"): "waist"}
+    return Pattern(name, category, [front, back], seams, boundaries, dict(design))
+
+
+def jumpsuit(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
+    """A top whose hem is sewn at the waist to trousers."""
+    waist_y = sizes.heights["waist"] - design["rise_drop"]
+    bodice = top(sizes, name, category, dict(design, flare=1.0), hem_y=waist_y)
+    legs = trousers(sizes, name, category, design, waist_y=waist_y)
+    seams = bodice.seams + legs.seams + [Seam(("front", "hem"), ("front_leg", "waist")), Seam(("back", "hem"), ("back_leg", "waist"))]
+    boundaries = {k: v for k, v in bodice.boundaries.items() if v != "hem"}
+    boundaries.update({k: v for k, v in legs.boundaries.items() if v != "waist"})
+    return Pattern(name, category, bodice.panels + legs.panels, seams, boundaries, dict(design))
+
+
+FAMILIES = {"top": top, "trousers": trousers, "skirt": skirt, "jumpsuit": jumpsuit}
+
+
+def checked_design(template: str, defaults: dict, design: dict | None) -> dict:
+    """``defaults`` overridden by ``design``, with unknown names and out-of-range numbers rejected."""
+    merged = dict(defaults)
+    for key, value in (design or {}).items():
+        if key not in defaults:
+            raise unknown_name_error(f"design parameter of {template}", key, defaults)
+        if isinstance(defaults[key], str):
+            merged[key] = str(value)
+        else:
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise InvalidParameterError(f"design parameter {template}.{key}={value!r} is not a number") from None
+            low, high = RANGES.get(key, (-math.inf, math.inf))
+            merged[key] = check_range(f"design parameter of {template}", key, number, low, high)
+    return merged
+
+
+RANGES = {
+    "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
+    "back_neckline": (0.0, 0.3), "neck_width": (-0.02, 0.12), "strap_width": (0.0, 0.15), "length_offset": (-0.4, 0.4),
+    "waist_shaping": (0.0, 1.0), "armhole_depth": (0.1, 0.35), "rise_drop": (-0.05, 0.2), "crotch_drop": (0.0, 0.12),
+}

@@ -1,0 +1,62 @@
+"""Move a garment from the body it was built on onto another body.
+
+Every garment vertex is attached to its nearest point on the source body (face, barycentric
+coordinates) with its offset in that face's frame (tangent, bitangent, normal). On the target
+body, which shares the source's topology (every Anny body does), the same face carries the
+offset to the new shape, so the garment follows the body-shape difference: a wider chest pushes
+the shirt out, longer legs lengthen the trousers. A short collision pass then clears whatever
+the new body pushes through, and skin weights are transferred from the new body.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from tailor_warp.errors import InvalidParameterError
+from tailor_warp.garments.relax import body_collider, push_out
+from tailor_warp.garments.skinning import closest_body_points, transfer_skin_weights
+from tailor_warp.types import Body, Garment
+
+SETTLE_PASSES = 3
+
+
+def face_frames(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Orthonormal frames (F, 3, 3) of triangles: rows are the first edge, its in-plane normal, the normal."""
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    t = b - a
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
+    n = np.cross(b - a, c - a)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    return np.stack([t, np.cross(n, t), n], axis=1)
+
+
+def retarget_points(points: np.ndarray, from_body: Body, to_body: Body) -> np.ndarray:
+    """``points`` near ``from_body`` carried, with their offsets, onto ``to_body``."""
+    if from_body.vertices.shape != to_body.vertices.shape or not np.array_equal(from_body.faces, to_body.faces):
+        raise InvalidParameterError(
+            f"bodies have {len(from_body.vertices)} and {len(to_body.vertices)} vertices (or different faces): "
+            "expected two bodies of the same topology, as every Anny body is"
+        )
+    src = np.asarray(from_body.vertices, dtype=np.float64)
+    dst = np.asarray(to_body.vertices, dtype=np.float64)
+    faces = np.asarray(from_body.faces)
+    face, bary = closest_body_points(points, src, faces)
+    anchor_src = np.einsum("nk,nkd->nd", bary, src[faces[face]])
+    local = np.einsum("nij,nj->ni", face_frames(src, faces)[face], np.asarray(points) - anchor_src)
+    anchor_dst = np.einsum("nk,nkd->nd", bary, dst[faces[face]])
+    return anchor_dst + np.einsum("nji,nj->ni", face_frames(dst, faces)[face], local)
+
+
+def retarget_garment(garment: Garment, from_body: Body, to_body: Body, device: str = "cpu") -> Garment:
+    """``garment`` (built on ``from_body``) moved onto ``to_body``, outside it, skinned to it."""
+    moved = retarget_points(garment.vertices, from_body, to_body)
+    collider = body_collider(to_body, device)
+    for _ in range(SETTLE_PASSES):
+        moved = push_out(moved, collider)
+        has_mirror = garment.mirror >= 0
+        moved[has_mirror] = 0.5 * (moved[has_mirror] + moved[garment.mirror[has_mirror]] * [-1.0, 1.0, 1.0])
+    moved = push_out(moved, collider)
+    joints, weights = transfer_skin_weights(moved, garment.faces, to_body)
+    return dataclasses.replace(garment, vertices=moved, skin_joints=joints, skin_weights=weights)
