@@ -7,8 +7,8 @@ skirt's waistband up the torso) are pulled back through the closed end:
 - wrists (tops and dresses): closing 1.5 cm past the wrist joint, along the forearm into the hand;
   radius 6 cm, wider than the hand and narrower than the torso it hangs beside.
 - ankles (bottoms and dresses): closing at the ankle joint, pointing down into the foot; radius 7 cm.
-- neck (tops and dresses): closing halfway from the neck base to the nose, pointing up; radius
-  10 cm, the head's.
+- neck (tops and dresses): closing halfway up from the neck base to the nose, pointing to the
+  crown; radius 10 cm, the head's.
 - waist (bottoms only): closing 2 cm above the natural waist, pointing up the torso, radius 1.3 x
   the waist's own (from its circumference). A dress covers the torso, so it has no waist cylinder:
   its top is held by the neck and, through collisions, the shoulders.
@@ -42,7 +42,8 @@ def blocking_cylinders(body: Body, category: str) -> tuple[np.ndarray, np.ndarra
             axis = axis / np.linalg.norm(axis)
             rows.append((f"wrist_{side}", lm[f"wrist_{side}"] + WRIST_OFFSET * axis, axis, WRIST_RADIUS))
         neck_top = lm["neck_base"] + 0.5 * (lm["nose"] - lm["neck_base"])[1] * UP
-        rows.append(("neck", neck_top, UP, HEAD_RADIUS))
+        axis = lm["crown"] - neck_top
+        rows.append(("neck", neck_top, axis / np.linalg.norm(axis), HEAD_RADIUS))
     if category in ("lower", "full"):
         for side in ("left", "right"):
             rows.append((f"ankle_{side}", lm[f"ankle_{side}"], -UP, ANKLE_RADIUS))
