@@ -1,6 +1,10 @@
-"""Acceptance of the rules parser on prompts labelled by hand (tests/data/prompts_labelled.jsonl).
+"""Acceptance of the rules parser on prompts labelled by hand.
 
-Each label was written by reading the prompt, not by running the parser. Colours are scored by
+Each label was written by reading the prompt, not by running the parser. ``prompts_labelled.jsonl``
+(55 prompts) was written first and the parser improved against its misses;
+``prompts_heldout.jsonl`` (16 prompts) was written afterwards and scored once before any change
+(first-run figures in the parse notes), so it says how the parser does on phrasing it was not
+tuned on. Colours are scored by
 category: the predicted sRGB colour is classified to its nearest anchor among CSS named colours
 (CSS Color Module Level 4 values, listed below), and that must be the labelled name. Body
 direction compares against the spec of a neutral prompt: "older" means an age above the neutral
@@ -18,7 +22,15 @@ import pytest
 
 from tailor_warp.parse import parse_prompt
 
-LABELS = [json.loads(line) for line in (Path(__file__).parent / "data" / "prompts_labelled.jsonl").read_text().splitlines() if line.strip()]
+DATA = Path(__file__).parent / "data"
+
+
+def _read(name: str) -> list[dict]:
+    return [json.loads(line) for line in (DATA / name).read_text().splitlines() if line.strip()]
+
+
+LABELS = _read("prompts_labelled.jsonl")
+HELDOUT = _read("prompts_heldout.jsonl")
 NEUTRAL_PROMPT = "a person wearing a t-shirt and trousers"
 
 # Colour category -> the CSS named colour that stands for it (hex from the CSS colour spec).
@@ -117,6 +129,7 @@ def _score(label: dict, spec, neutral: dict[str, float], tally: dict[str, list[b
 
 def test_labelled_set_covers_the_acceptance_list():
     assert len(LABELS) >= 40
+    assert len(HELDOUT) >= 15
     templates = {g["template"] for label in LABELS for g in label["garments"]}
     manifest = json.loads((Path(__file__).parent.parent / "templates" / "manifest.json").read_text())
     assert templates >= {t["name"] for t in manifest["templates"]}  # every template type
@@ -131,14 +144,16 @@ def test_labelled_set_covers_the_acceptance_list():
     assert sum(len(label["prompt"].split(".")) > 2 for label in LABELS) >= 3  # long multi-sentence prompts
 
 
-def test_rules_backend_accuracy_on_labelled_prompts():
+@pytest.mark.parametrize("name", ["prompts_labelled.jsonl", "prompts_heldout.jsonl"])
+def test_rules_backend_accuracy_on_labelled_prompts(name):
+    labels = _read(name)
     neutral = _effective(parse_prompt(NEUTRAL_PROMPT).spec)
     tally: dict[str, list[bool]] = {}
     failures: list[str] = []
-    for label in LABELS:
+    for label in labels:
         _score(label, parse_prompt(label["prompt"]).spec, neutral, tally, failures)
     accuracy = {field: sum(v) / len(v) for field, v in tally.items()}
-    print("\nrules backend on", len(LABELS), "labelled prompts")
+    print(f"\nrules backend on {name}: {len(labels)} prompts")
     print(f"{'field':28} {'right':>7} {'total':>6} {'accuracy':>9}")
     for field, results in sorted(tally.items()):
         print(f"{field:28} {sum(results):7d} {len(results):6d} {accuracy[field]:9.1%}")
@@ -150,7 +165,7 @@ def test_rules_backend_accuracy_on_labelled_prompts():
     assert accuracy["body direction"] >= 0.95
 
 
-@pytest.mark.parametrize("label", [label for label in LABELS if any(g.get("default") for g in label["garments"])],
+@pytest.mark.parametrize("label", [label for label in LABELS + HELDOUT if any(g.get("default") for g in label["garments"])],
                          ids=lambda label: label["prompt"])
 def test_missing_garments_get_the_default_and_a_warning(label):
     result = parse_prompt(label["prompt"])

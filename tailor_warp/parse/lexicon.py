@@ -60,6 +60,8 @@ BUILD_WORDS: dict[str, dict[str, float]] = {
     "slender": {"weight": 0.28},
     "thin": {"weight": 0.22},
     "skinny": {"weight": 0.15, "muscle": 0.35},
+    "frail": {"weight": 0.25, "muscle": 0.25},
+    "gaunt": {"weight": 0.18},
     "lean": {"weight": 0.3, "muscle": 0.6},
     "lanky": {"weight": 0.25, "height": 0.75},
     "wiry": {"weight": 0.25, "muscle": 0.6},
@@ -210,6 +212,8 @@ GARMENT_NOUNS: dict[str, tuple[str, str]] = {
     "hoodie": ("upper", "hoodie"), "hoody": ("upper", "hoodie"), "sweatshirt": ("upper", "sweatshirt"),
     "sweater": ("upper", "pullover jumper"), "jumper": ("upper", "pullover jumper"),
     "pullover": ("upper", "pullover"), "cardigan": ("upper", "long-sleeve jumper"),
+    "raincoat": ("upper", "long-sleeve"), "trenchcoat": ("upper", "long-sleeve"), "overcoat": ("upper", "long-sleeve"),
+    "anorak": ("upper", "hoodie long-sleeve"), "puffer": ("upper", "long-sleeve"), "peacoat": ("upper", "long-sleeve"),
     "jacket": ("upper", "long-sleeve"), "blazer": ("upper", "long-sleeve"), "coat": ("upper", "long-sleeve"),
     "windbreaker": ("upper", "long-sleeve"), "parka": ("upper", "hoodie long-sleeve"),
     "tunic": ("upper", "long-sleeve top"), "kurta": ("upper", "long-sleeve top"),
@@ -335,7 +339,7 @@ IMPLIED_MATERIALS: frozenset[str] = frozenset({"jeans", "sweater", "jumper", "le
 
 FIT_PHRASES: dict[str, tuple[str, str]] = {
     # length
-    "cropped": ("length", "cropped"), "crop": ("length", "cropped"), "waist-length": ("length", "waist"),
+    "cropped": ("length", "cropped"), "crop": ("length", "cropped"), "crop-top": ("length", "cropped"), "waist-length": ("length", "waist"),
     "hip-length": ("length", "hip"), "longline": ("length", "thigh"), "thigh-length": ("length", "thigh"),
     "mini": ("length", "mini"), "micro": ("length", "mini"), "miniskirt": ("length", "mini"),
     "minidress": ("length", "mini"), "mini-skirt": ("length", "mini"),

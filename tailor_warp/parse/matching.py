@@ -98,29 +98,43 @@ def _manifest_entries(text: str, library: str, where: str) -> list[Template]:
 
 def match_template(
     phrase: Sequence[str],
-    garment_words: Sequence[str],
+    nouns: Sequence[str],
     templates: Sequence[Template],
     category: str | None = None,
     matcher: str = "lexical",
+    synonyms: Sequence[str] = (),
+    require: Sequence[str] = (),
 ) -> Match:
     """The template that best fits a garment phrase.
 
-    ``phrase`` is the whole garment phrase (its words); ``garment_words`` are its garment nouns
-    and their canonical synonyms ("joggers" -> "joggers trousers"), which pick the candidates;
-    ``category`` (when known) keeps the match inside "upper", "lower" or "full".
+    ``phrase`` is the whole garment phrase (its words). The candidates are the templates whose
+    descriptions name one of the garment's ``nouns`` ("sundress"), else one of their
+    ``synonyms`` from the lexicon ("joggers" -> "trousers"), else every template of the
+    ``category``. ``require`` lists words one of which the template should hold: deformation
+    can reshape a sleeve but not grow or remove one, so a "sleeveless jersey" must find a
+    sleeveless template. It narrows the candidates where it can, and replaces them only when
+    no description names the noun itself.
     """
     if matcher not in MATCHERS:
         raise unknown_name_error("template matcher", matcher, MATCHERS)
     pool = [t for t in templates if category is None or t.category == category] or list(templates)
     if not pool:
         raise InvalidParameterError("the template library is empty: expected at least one template")
-    nouns = {term for w in garment_words for term in _terms(w)}
-    named = [t for t in pool if nouns & set(_document_terms(t))]
-    candidates = named or pool
+    own = {term for w in nouns for term in _terms(w)}
+    names = own | {term for w in synonyms for term in _terms(w)}
+    strong = [t for t in pool if own & set(_document_terms(t))]
+    candidates = strong or [t for t in pool if names & set(_document_terms(t))] or pool
+    needed = {term for w in require for term in _terms(w)}
+    fitting = [t for t in pool if needed & set(_document_terms(t))]
+    narrowed = [t for t in candidates if t in fitting]
+    if narrowed:
+        candidates = narrowed
+    elif fitting and not strong:
+        candidates = fitting
     if matcher == "embed":
-        return _embedding_match([*phrase, *garment_words], candidates)
+        return _embedding_match([*phrase, *nouns, *synonyms], candidates)
     query = Counter(term for w in phrase for term in _terms(w))
-    for term in nouns:
+    for term in names:
         query[term] += 2  # the garment's own name outweighs its modifiers
     scores = _bm25(query, candidates)
     best = max(range(len(candidates)), key=lambda i: (scores[i], -i))

@@ -26,10 +26,14 @@ _CHILD_NOUNS = frozenset({"boy", "girl", "child", "kid", "toddler", "baby", "inf
 _ADULT_NOUNS = frozenset({"woman", "man", "lady", "gentleman", "guy", "women", "men", "adult"})
 _CONTEXT_BUILDS = frozenset({"big", "large", "small", "broad", "average", "fit", "little", "tiny", "short", "tall"})
 _BUILD_CONTEXT = frozenset({"build", "frame", "body", "figure", "physique", "shoulders", "stature"})
+_BASIC_HUES = frozenset({"red", "orange", "yellow", "green", "blue", "purple", "pink", "brown", "grey", "gray"})
 _GREY_HAIR: Rgb = (0.62, 0.62, 0.62)
 _DARK_HAIR: Rgb = (0.06, 0.05, 0.05)
 _DENIM_BLUE: Rgb = lexicon.COLORS["denim-blue"]
 _UNIT_CM = {"cm": 1.0, "centimeters": 1.0, "centimetres": 1.0, "mm": 0.1, "in": 2.54, "inch": 2.54, "inches": 2.54}
+# Sleeve fit -> words the template must have: a template's sleeves can be reshaped, not added.
+_SLEEVE_TEMPLATE_WORDS: dict[str, tuple[str, ...]] = {"sleeveless": ("sleeveless",), "long": ("long",),
+                                                      "short": ("short",), "cap": ("short",)}
 _DELTA_WORDS = {"longer": ("length", 1.0), "shorter": ("length", -1.0), "looser": ("ease", 1.0),
                 "wider": ("ease", 1.0), "tighter": ("ease", -1.0), "narrower": ("ease", -1.0)}
 
@@ -120,7 +124,8 @@ def _age_years(words: list[str]) -> float | None:
         kid = min(lexicon.AGE_WORDS.get(w, 10.0) for w in nouns & _CHILD_NOUNS)
         return 7.0 if ("little" in words or "young" in words) and kid >= 7.0 else kid
     # An adult: the strongest age word wins ("young-looking old man" is old).
-    ages = [lexicon.AGE_WORDS[w] for w in words if w in lexicon.AGE_WORDS and w not in _CHILD_NOUNS and w != "little"]
+    ages = [lexicon.AGE_WORDS[w] + (10.0 if i and words[i - 1] in ("very", "extremely") and lexicon.AGE_WORDS[w] >= 45 else 0.0)
+            for i, w in enumerate(words) if w in lexicon.AGE_WORDS and w not in _CHILD_NOUNS and w != "little"]
     if not ages:
         return None
     return max(ages) if any(a >= 45 for a in ages) else min(ages)
@@ -290,7 +295,7 @@ def complete_outfit(garments: list[GarmentSpec], templates: list[Template], matc
 
 def _default_garment(category: str, templates: list[Template], matcher: str) -> GarmentSpec:
     noun = DEFAULT_OUTFIT[category]
-    match = match_template([noun], [noun, lexicon.GARMENT_NOUNS[noun][1]], templates, category, matcher)
+    match = match_template([noun], [noun], templates, category, matcher, synonyms=lexicon.GARMENT_NOUNS[noun][1].split())
     return GarmentSpec(category=category, template=match.template.name, description=noun, geometry_description=noun,
                        texture_description=noun, symmetric_geometry=match.template.symmetric)
 
@@ -300,7 +305,11 @@ def _mention_garments(split: Decomposition, mention: Mention, templates: list[Te
     phrase = split.phrase(mention)
     nouns = split.words[mention.head_start:mention.head_end]
     head = nouns[-1]
-    if not mention.known:
+    if not mention.known and (kind := _compound_head(head)):
+        # "raincoat" is a kind of "coat": English compounds put the kind last.
+        warnings.append(f"'{head}' is not in the lexicon: read as a kind of '{kind}'")
+        nouns, head = [kind], kind
+    elif not mention.known:
         # Only the noun says what kind of thing it is: "short" must not make a spacesuit into shorts.
         match = match_template([head], [head], templates, None, matcher)
         warnings.append(
@@ -315,10 +324,19 @@ def _mention_garments(split: Decomposition, mention: Mention, templates: list[Te
         parts = ((lexicon.GARMENT_NOUNS[head][0], canonical),)
     out = []
     for category, canonical in parts:
-        garment_words = [*(n for n in nouns if n not in lexicon.OUTFIT_NOUNS), *canonical.split()]
-        match = match_template(phrase, garment_words, templates, category, matcher)
+        own = [n for n in nouns if n not in lexicon.OUTFIT_NOUNS]
+        sleeve = _fit(phrase, category).get("sleeve") if category != "lower" else None
+        match = match_template(phrase, own, templates, category, matcher, synonyms=canonical.split(),
+                               require=_SLEEVE_TEMPLATE_WORDS.get(str(sleeve), ()))
         out.append(_garment(phrase, category, match.template, mention))
     return out
+
+
+def _compound_head(noun: str) -> str | None:
+    for k in range(1, len(noun) - 3):  # a kind of at least four letters: "coat", not "tee"
+        if noun[k:] in lexicon.GARMENT_NOUNS:
+            return noun[k:]
+    return None
 
 
 def _garment(phrase: list[str], category: str, template: Template, mention: Mention) -> GarmentSpec:
@@ -356,6 +374,8 @@ def _colors(phrase: list[str], head_end: int) -> list[Rgb]:
             continue
         if w in lexicon.AMBIGUOUS_COLORS and i >= head_end:
             continue  # "with rose embroidery", "gold buttons"
+        if w in _BASIC_HUES and i and phrase[i - 1] in lexicon.COLORS and phrase[i - 1] not in _BASIC_HUES:
+            continue  # "mint green", "mustard yellow": one colour, named by its first word
         rgb = lexicon.COLORS[w]
         modifier = phrase[i - 1] if i else ""
         if modifier in ("light", "pale", "pastel"):
