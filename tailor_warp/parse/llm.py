@@ -113,7 +113,7 @@ def parse_llm(
     templates = template_library(libraries)
     client = ChatClient(opts)
     try:
-            spec = _ask_steps(client, prompt.strip(), templates)
+        spec = _ask_steps(client, prompt.strip(), templates)
     except LLMError as exc:
         fallback = parse_rules(prompt, libraries, matcher)
         fallback.warnings.insert(0, f"the llm backend failed ({exc}): used the offline rules parser instead")
@@ -124,15 +124,13 @@ def parse_llm(
 
 def _ask_steps(client: ChatClient, prompt: str, templates: list[Template]) -> AvatarSpec:
     parts = client.ask("decompose", _prompt("decompose"), f"Description: {prompt}", _decomposition_schema(), _check_decomposition)
-    spec: dict[str, Any] = {"prompt": prompt, "body": {"prompt": parts["body"]}, "hair": {"prompt": parts["body"]}}
     body = client.ask("body", _prompt("body", parameters=_parameter_table()), f"Body: {parts['body']}",
                       _body_schema(), _check_body)
     hair = client.ask("hair", _prompt("hair", styles=_names(HAIR_STYLES), lengths=_names(HAIR_LENGTHS),
                                       facial_hair=_names(FACIAL_HAIR)),
                       f"Body: {parts['body']}", _schema_of("hair"), _check_hair)
-    spec["body"] |= body
-    spec["hair"] |= hair
-    spec["garments"] = []
+    spec: dict[str, Any] = {"prompt": prompt, "body": {**body, "prompt": parts["body"]},
+                            "hair": {**hair, "prompt": parts["body"]}, "garments": []}
     if parts["garments"]:  # none named: complete_outfit dresses the default, with a warning
         garments = client.ask("garments", _prompt("garments", patterns=_names(PATTERNS), materials=_names(MATERIALS),
                                                   fit=_fit_table()),

@@ -24,7 +24,8 @@ Rgb = tuple[float, float, float]
 DEFAULT_OUTFIT: dict[str, str] = {"upper": "t-shirt", "lower": "trousers"}
 _CHILD_NOUNS = frozenset({"boy", "girl", "child", "kid", "toddler", "baby", "infant", "schoolboy", "schoolgirl"})
 _ADULT_NOUNS = frozenset({"woman", "man", "lady", "gentleman", "guy", "women", "men", "adult"})
-_CONTEXT_BUILDS = frozenset({"big", "large", "small", "broad", "average", "fit", "little", "tiny", "short", "tall"})
+# Build words that describe the body only next to a person or body word ("a big man", not "big eyes").
+_CONTEXT_BUILDS = frozenset({"big", "large", "small", "broad", "average", "fit", "little", "tiny"})
 _BUILD_CONTEXT = frozenset({"build", "frame", "body", "figure", "physique", "shoulders", "stature"})
 _BASIC_HUES = frozenset({"red", "orange", "yellow", "green", "blue", "purple", "pink", "brown", "grey", "gray"})
 _GREY_HAIR: Rgb = (0.62, 0.62, 0.62)
@@ -160,9 +161,8 @@ def _build(words: list[str]) -> dict[str, float]:
         ahead = words[i + 1:i + 4]
         if w in ("short", "long") and any(a in lexicon.HAIR_NOUNS or a in lexicon.FACIAL_HAIR_WORDS for a in ahead):
             continue  # "short curly hair", "short beard"
-        if w in _CONTEXT_BUILDS and w not in ("tall", "short"):
-            if not any(a in lexicon.PERSON_WORDS or a in _BUILD_CONTEXT for a in ahead[:2]):
-                continue  # "big brown eyes", "a little bun"
+        if w in _CONTEXT_BUILDS and not any(a in lexicon.PERSON_WORDS or a in _BUILD_CONTEXT for a in ahead[:2]):
+            continue
         scale = 1.0
         for back in (words[i - 1] if i else "", "-".join(words[max(i - 2, 0):i])):
             scale = lexicon.INTENSIFIERS.get(back, scale)
