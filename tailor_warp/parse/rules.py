@@ -69,6 +69,8 @@ def text(words: Sequence[str]) -> str:
                 del out[i]
                 changed = True
                 break
+    while out and out[0] in ("and", "or", "with", "while"):
+        out.pop(0)
     joined = " ".join(out)
     return re.sub(r"\s+([.,;:!?)])", r"\1", joined).strip(" ,;")
 

@@ -134,7 +134,9 @@ def _right_extent(words: list[str], head_end: int, limit: int) -> int:
     while i < limit:
         if words[i] in SENTENCE_ENDS:
             break
-        j = i + 1 if words[i] in _RIGHT_SEPARATORS else i
+        j = i
+        while j < limit and words[j] in _RIGHT_SEPARATORS:  # ", and an asymmetric hem"
+            j += 1
         k = j
         while k < limit and words[k] not in _RIGHT_SEPARATORS and words[k] not in SENTENCE_ENDS:
             k += 1
