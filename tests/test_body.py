@@ -258,3 +258,26 @@ def test_arms_down_keeps_forearms_and_hands_out_of_a_heavy_torso():
     posed = pose_body(body, arms_down_pose(body, 1.0))
     winding = igl.fast_winding_number(body.vertices, torso_faces, posed[forearms])
     assert np.abs(winding).max() < 0.5
+
+
+def test_transfer_skin_weights_blends_the_closest_triangle(adult):
+    from tailor_warp.body import transfer_skin_weights
+
+    rng = np.random.default_rng(1)
+    faces = rng.integers(0, len(adult.faces), 300)
+    corners = adult.vertices[adult.faces[faces]]
+    bary = rng.dirichlet([2.0, 2.0, 2.0], size=len(faces))
+    on_surface = np.einsum("nk,nkd->nd", bary, corners)
+    # Brute force: the dense weight rows of the three corners, blended by the barycentrics.
+    dense = np.zeros((len(adult.vertices), len(adult.skeleton.joint_names)))
+    np.put_along_axis(dense, adult.skin_joints, adult.skin_weights.astype(np.float64), axis=1)
+    expected = np.einsum("nk,nkj->nj", bary, dense[adult.faces[faces]])
+    joints, weights = transfer_skin_weights(adult, on_surface, influences=27)  # 3 corners x 9: nothing dropped
+    got = np.zeros_like(expected)
+    np.put_along_axis(got, joints, weights.astype(np.float64), axis=1)
+    np.testing.assert_allclose(got, expected / expected.sum(axis=1, keepdims=True), atol=1e-5)
+    joints4, weights4 = transfer_skin_weights(adult, on_surface)
+    assert joints4.shape == (len(faces), 4)
+    np.testing.assert_allclose(weights4.sum(axis=1), 1.0, atol=1e-6)
+    with pytest.raises(InvalidParameterError):
+        transfer_skin_weights(adult, np.array([[np.nan, 0.0, 0.0]]))

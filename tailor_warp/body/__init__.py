@@ -20,14 +20,25 @@ Public API:
 - ``pose_skeleton(skeleton, rotations) -> (J, 4, 4)``: world transforms from per-joint local
   rotations; ``skin_points(points, skin_joints, skin_weights, skeleton, posed_world)``: linear
   blend skinning of any points; ``pose_body(body, rotations)``: the body's vertices posed;
-  ``arms_down_pose(body, amount) -> (J, 3, 3)``: the A-pose arms lowered towards the sides.
+  ``arms_down_pose(body, amount) -> (J, 3, 3)``: the A-pose arms lowered towards the sides;
+  ``rest_local(skeleton) -> (J, 4, 4)``: joint transforms relative to their parents.
+- ``transfer_skin_weights(body, points, influences=4) -> (joints, weights)``: skin weights for
+  garment or hair points from the closest point on the body surface.
+- ``anny_age(years)`` / ``age_years(anny_age)``: Anny's calibrated age mapping.
 """
 
 from pathlib import Path
 
 from tailor_warp.body.build import build_body
 from tailor_warp.body.human import age_years, anny_age
-from tailor_warp.body.posing import arms_down_pose, pose_body, pose_skeleton, rest_local, skin_points
+from tailor_warp.body.posing import (
+    arms_down_pose,
+    pose_body,
+    pose_skeleton,
+    rest_local,
+    skin_points,
+    transfer_skin_weights,
+)
 from tailor_warp.types import Body
 
 
@@ -56,6 +67,7 @@ __all__ = [
     "pose_skeleton",
     "pose_body",
     "skin_points",
+    "transfer_skin_weights",
     "rest_local",
     "arms_down_pose",
     "anny_age",

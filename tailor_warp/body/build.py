@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import functools
-
 from tailor_warp.body.human import resolve_phenotypes
 from tailor_warp.body.landmarks import dominant_in, scalp_vertices, skeletal_landmarks, subtree
-from tailor_warp.body.measurements import MeshEdges, body_measurements
+from tailor_warp.body.measurements import body_measurements
 from tailor_warp.body.model import anny_topology, rest_pose
 from tailor_warp.errors import InvalidMeshError
 from tailor_warp.spec import BodySpec
 from tailor_warp.types import Body, Skeleton
-
-
-@functools.cache
-def _mesh_edges() -> MeshEdges:
-    return MeshEdges.of(anny_topology().faces)
 
 
 def build_body(spec: BodySpec | None = None) -> Body:
@@ -39,7 +32,7 @@ def build_body(spec: BodySpec | None = None) -> Body:
     is_torso = ~dominant_in(skin_joints, limbs)
     marks = skeletal_landmarks(vertices, skeleton, skin_joints)
     try:
-        measurements, levels = body_measurements(vertices, _mesh_edges(), is_arm, is_torso, marks)
+        measurements, levels = body_measurements(vertices, topology.faces, is_arm, is_torso, marks)
     except ValueError as exc:  # an extreme local change can fold the torso beyond measuring
         raise InvalidMeshError(f"body from {spec} cannot be measured: {exc}") from None
     marks.update(levels)

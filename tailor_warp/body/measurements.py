@@ -9,7 +9,8 @@ not a torso girth and is rejected.
 
 Levels: the bust (or chest) is the most forward point of the torso between waist and shoulders;
 the natural waist is the narrowest torso girth between hips and bust; the hip level is the
-widest torso girth between crotch and waist. The inseam is the crotch height above the floor.
+widest torso girth between crotch and waist; the armpit is the highest level where the arms are
+still clear of the torso. The inseam is the crotch height above the floor.
 """
 
 from __future__ import annotations
@@ -33,9 +34,10 @@ class MeshEdges:
 
     @classmethod
     def of(cls, faces: np.ndarray) -> MeshEdges:
-        pairs = np.sort(np.stack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=1), axis=2)
-        edges, inverse = np.unique(pairs.reshape(-1, 2), axis=0, return_inverse=True)
-        return cls(edges=edges, face_edges=inverse.reshape(-1, 3))
+        pairs = np.sort(np.stack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=1), axis=2).reshape(-1, 2)
+        stride = np.int64(pairs.max()) + 1  # one integer key per edge: a 1-D unique is much faster
+        keys, inverse = np.unique(pairs[:, 0].astype(np.int64) * stride + pairs[:, 1], return_inverse=True)
+        return cls(edges=np.stack([keys // stride, keys % stride], axis=1), face_edges=inverse.reshape(-1, 3))
 
 
 @dataclass(frozen=True)
@@ -79,8 +81,8 @@ def hull_perimeter(points_xz: np.ndarray) -> float:
 def torso_loop(vertices: np.ndarray, mesh: MeshEdges, is_arm: np.ndarray, y: float, midline_z: float) -> Loop | None:
     """The torso's cross-section at height ``y``; None where arms have merged into it (armpits)."""
     for loop in section_loops(vertices, mesh, y):
-        if len(loop.points) < 8:
-            continue
+        if len(loop.points) < 8 or not loop.points[:, 0].min() < 0.0 < loop.points[:, 0].max():
+            continue  # a limb or a finger: it cannot enclose the midline
         try:
             hull = ConvexHull(loop.points[:, [0, 2]])
         except QhullError:
@@ -112,7 +114,7 @@ def girth_extremum(vertices, mesh, is_arm, low: float, high: float, midline_z: f
 
 
 def body_measurements(
-    vertices: np.ndarray, mesh: MeshEdges, is_arm: np.ndarray, is_torso: np.ndarray, marks: dict[str, np.ndarray]
+    vertices: np.ndarray, faces: np.ndarray, is_arm: np.ndarray, is_torso: np.ndarray, marks: dict[str, np.ndarray]
 ) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """Measurements in meters and the level landmarks (``bust``, ``waist``, ``hips``).
 
@@ -124,6 +126,9 @@ def body_measurements(
     shoulder_y = 0.5 * (marks["shoulder_joint_left"][1] + marks["shoulder_joint_right"][1])
     hip_y = float(marks["hips_joint"][1])
     crotch_y = float(marks["crotch"][1])
+    # Every section lies between crotch and shoulders: slicing only the faces there is ~3x faster.
+    face_y = vertices[faces, 1]
+    mesh = MeshEdges.of(faces[(face_y.max(axis=1) > crotch_y - 0.01) & (face_y.min(axis=1) < shoulder_y + 0.01)])
 
     # Bust: the most forward torso point in the upper half between hip joints and shoulders.
     chest = is_torso & (vertices[:, 1] > hip_y + 0.55 * (shoulder_y - hip_y)) & (vertices[:, 1] < shoulder_y)
@@ -133,6 +138,7 @@ def body_measurements(
         vertices, mesh, is_arm, hip_y + 0.25 * (bust_y - hip_y), hip_y + 0.75 * (bust_y - hip_y), midline_z, widest=False
     )
     hips_y, hips_girth = girth_extremum(vertices, mesh, is_arm, crotch_y + 0.02, waist_y - 0.04, midline_z, widest=True)
+    armpit_y = _armpit_level(vertices, mesh, is_arm, waist_y, shoulder_y, midline_z)
 
     def arm_length(side: str) -> float:
         return float(
@@ -152,6 +158,7 @@ def body_measurements(
         "waist_height": waist_y - floor,
         "hip_height": hips_y - floor,
         "crotch_height": crotch_y - floor,
+        "armpit_height": float(armpit_y) - floor,
         "shoulder_height": float(0.5 * (marks["shoulder_left"][1] + marks["shoulder_right"][1])) - floor,
         "neck_base_height": float(marks["neck_base"][1]) - floor,
         "knee_height": float(0.5 * (marks["knee_left"][1] + marks["knee_right"][1])) - floor,
@@ -162,6 +169,19 @@ def body_measurements(
         for name, y in (("bust", bust_y), ("waist", waist_y), ("hips", hips_y))
     }
     return measurements, levels
+
+
+def _armpit_level(vertices, mesh, is_arm, low: float, high: float, midline_z: float) -> float:
+    """Highest level (to 1 mm) between ``low`` and ``high`` where the arms are clear of the torso."""
+    if torso_loop(vertices, mesh, is_arm, high, midline_z) is not None:
+        return high
+    while high - low > 1e-3:  # bisection: clear below the armpit, merged above it
+        middle = 0.5 * (low + high)
+        if torso_loop(vertices, mesh, is_arm, middle, midline_z) is None:
+            high = middle
+        else:
+            low = middle
+    return low
 
 
 def _clean_girth_near(vertices, mesh, is_arm, y: float, low: float, midline_z: float) -> float:

@@ -73,6 +73,32 @@ def pose_body(body: Body, rotations: Mapping[str, np.ndarray] | np.ndarray | Non
     return skin_points(body.vertices, body.skin_joints, body.skin_weights, body.skeleton, posed)
 
 
+def transfer_skin_weights(body: Body, points: np.ndarray, influences: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Skin weights (joints, weights), each (N, influences), for points on or near the body.
+
+    Each point takes the weights at its closest point on the body surface: the barycentric blend
+    of that triangle's vertex weights, then the strongest ``influences`` kept (strongest first)
+    and renormalised to sum to 1. This is how garments and hair follow the body's skeleton.
+    """
+    import igl
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if not np.isfinite(points).all():
+        raise InvalidParameterError("points to skin contain NaN or infinite coordinates: expected finite positions in meters")
+    _, face, closest = igl.point_mesh_squared_distance(points, body.vertices, body.faces.astype(np.int64))
+    corners = body.vertices[body.faces[face]]
+    bary = igl.barycentric_coordinates(closest, corners[:, 0].copy(), corners[:, 1].copy(), corners[:, 2].copy())
+    count = len(body.skeleton.joint_names)
+    vertex = body.faces[face]  # (N, 3)
+    slots = np.arange(len(points))[:, None, None] * count + body.skin_joints[vertex]  # (N, 3, K)
+    blended = bary[:, :, None] * body.skin_weights[vertex]
+    dense = np.bincount(slots.ravel(), blended.ravel(), minlength=len(points) * count).reshape(-1, count)
+    joints = np.argsort(-dense, axis=1, kind="stable")[:, :influences]
+    weights = np.take_along_axis(dense, joints, axis=1)
+    weights /= weights.sum(axis=1, keepdims=True)
+    return joints.astype(np.int32), weights.astype(np.float32)
+
+
 def arms_down_pose(body: Body, amount: float = 1.0) -> np.ndarray:
     """Rotations (J, 3, 3) lowering both arms from the rest A-pose towards the sides.
 
