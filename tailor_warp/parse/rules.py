@@ -88,7 +88,15 @@ def body_spec(words: list[str], warnings: list[str]) -> BodySpec:
     phenotypes |= _ethnicity(words, warnings)
     if any(w in ("skin", "skinned", "complexion") for w in words):
         warnings.append("skin tone is not a body shape parameter: the skin words in the prompt are left to the skin material")
-    return BodySpec(phenotypes=phenotypes, age_years=_age_years(words), height_cm=_height_cm(words), prompt=text(words))
+    age = _age_years(words)
+    if age is not None and not 1.0 <= age <= 100.0:
+        warnings.append(f"age {age:g} years is outside the body model's 1 to 100: using {min(max(age, 1.0), 100.0):g}")
+        age = min(max(age, 1.0), 100.0)
+    height = _height_cm(words)
+    if height is not None and not 50.0 <= height <= 230.0:
+        warnings.append(f"height {height:g} cm is outside the body model's 50 to 230 cm: ignored")
+        height = None
+    return BodySpec(phenotypes=phenotypes, age_years=age, height_cm=height, prompt=text(words))
 
 
 def _gender(words: list[str]) -> float | None:
@@ -108,17 +116,17 @@ def _age_years(words: list[str]) -> float | None:
         prev = words[i - 1] if i else ""
         m = re.fullmatch(r"(\d+)-(?:years?|yrs?)(?:-old)?", w) or re.fullmatch(r"(\d+)-yo", w)
         if m:
-            return _clip_age(float(m.group(1)))
+            return float(m.group(1))
         if w.isdigit() and (nxt in ("years", "year", "yrs", "yo", "y") or prev in ("aged", "age", "of")):
             if prev != "of" or (i > 1 and words[i - 2] in lexicon.PERSON_WORDS):
-                return _clip_age(float(w))
+                return float(w)
         if w.isdigit() and nxt.startswith(("month", "months")):
             return 1.0
         m = re.fullmatch(r"(\d)0s", w)
         if m:
-            return _clip_age(int(m.group(1)) * 10 + 5 + lexicon.DECADE_MODIFIERS.get(prev, 0.0))
+            return int(m.group(1)) * 10 + 5 + lexicon.DECADE_MODIFIERS.get(prev, 0.0)
         if w in lexicon.DECADE_WORDS:
-            return _clip_age(lexicon.DECADE_WORDS[w] + lexicon.DECADE_MODIFIERS.get(prev, 0.0))
+            return lexicon.DECADE_WORDS[w] + lexicon.DECADE_MODIFIERS.get(prev, 0.0)
     nouns = {w for w in words if w in lexicon.PERSON_WORDS}
     child = bool(nouns & _CHILD_NOUNS) and not nouns & _ADULT_NOUNS
     if child:
@@ -134,21 +142,17 @@ def _age_years(words: list[str]) -> float | None:
     return max(ages) if any(a >= 45 for a in ages) else min(ages)
 
 
-def _clip_age(years: float) -> float:
-    return min(max(years, 1.0), 100.0)
-
-
 def _height_cm(words: list[str]) -> float | None:
     for i, w in enumerate(words):
         nxt = words[i + 1] if i + 1 < len(words) else ""
         if not re.fullmatch(r"\d+(?:\.\d+)?", w):
             continue
         value = float(w)
-        if nxt == "cm" and 50 <= value <= 230:
+        if nxt == "cm" and not (i + 2 < len(words) and words[i + 2] in _DELTA_WORDS):
             return value
-        if nxt in ("m", "meters", "metres", "meter", "metre") and 0.5 <= value <= 2.3:
+        if nxt in ("m", "meters", "metres", "meter", "metre"):
             return round(value * 100.0, 1)
-        if nxt in ("ft", "feet", "foot") and 2 <= value <= 7:
+        if nxt in ("ft", "feet", "foot"):
             rest = words[i + 2] if i + 2 < len(words) else ""
             inches = float(rest) if rest.isdigit() and int(rest) < 12 else 0.0
             return round((value * 12 + inches) * 2.54, 1)

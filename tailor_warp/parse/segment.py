@@ -33,6 +33,7 @@ _NOT_GARMENT_HEADS = (
     | frozenset(lexicon.GENDER_WORDS) | frozenset(lexicon.ETHNICITY_WORDS) | frozenset(lexicon.ETHNICITY_BLENDS)
     | frozenset(lexicon.BUILD_WORDS) | frozenset(lexicon.HAIR_STYLE_WORDS) | frozenset(lexicon.HAIR_COLOR_WORDS)
     | frozenset(lexicon.FACIAL_HAIR_WORDS) | {"half", "descent", "origin", "heritage"}
+    | {"cm", "mm", "m", "ft", "feet", "foot", "in", "inch", "inches", "kg", "lbs", "years", "months", "tall"}
     | {"park", "street", "city", "room", "studio", "background", "front", "pose", "style", "fashion", "mood"}
 )
 
