@@ -308,3 +308,17 @@ def test_garment_and_hair_specs_validate_their_words():
         GarmentSpec("upper", "tshirt", pattern="polka-dots")
     with pytest.raises(TailorError, match="hair length"):
         HairSpec(length="medium")
+
+
+def test_implausible_ages_and_heights_are_clipped_or_ignored_with_a_warning():
+    old = parse_prompt("a 150-year-old man")
+    assert old.spec.body.age_years == 100.0 and any("150" in w for w in old.warnings)
+    giant = parse_prompt("a man 300 cm tall")
+    assert giant.spec.body.height_cm is None and any("300 cm" in w for w in giant.warnings)
+
+
+def test_garment_clause_continues_after_a_comma_and():
+    spec = parse_prompt("a grey pencil skirt that ends above the knee, and an asymmetric hem. She has red hair.").spec
+    skirt = next(g for g in spec.garments if g.category == "lower")
+    assert skirt.symmetric_geometry is False and "hem" in skirt.description
+    assert "hair" not in skirt.description
