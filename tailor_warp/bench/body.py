@@ -2,9 +2,11 @@
 
 Cold: a fresh process with an empty temporary ``ANNY_CACHE_DIR`` builds the model from Anny's
 assets (what a fresh machine pays once). Warm: a fresh process that loads Anny's cache, which is
-what every later process pays. Per body: ``build_body`` on a spread of specs once the model is
-loaded in this process (phenotypes to mesh, skeleton, landmarks, measurements; requested
-heights add the height inversion). Peak memory is this process's maximum resident set size.
+what every later process pays; importing torch and Anny is timed apart from it. Per body:
+``build_body`` on a spread of specs once the model is loaded in this process (phenotypes to
+mesh, skeleton, landmarks, measurements; requested heights add the height inversion), as wall
+time and as this process's CPU time, which is what a busy shared machine does not inflate
+(the 1-minute load average is printed beside them). Peak memory is the maximum resident set.
 """
 
 from __future__ import annotations
@@ -20,10 +22,13 @@ import time
 
 _BUILD_IN_CHILD = (
     "import json, resource, time\n"
-    "t = time.perf_counter()\n"
+    "t0 = time.perf_counter()\n"
+    "import anny, torch\n"
+    "t1 = time.perf_counter()\n"
     "from tailor_warp.body.model import anny_model\n"
     "anny_model()\n"
-    "print(json.dumps({'seconds': time.perf_counter() - t,"
+    "t2 = time.perf_counter()\n"
+    "print(json.dumps({'import_s': t1 - t0, 'model_s': t2 - t1,"
     " 'peak_rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n"
 )
 
@@ -56,28 +61,31 @@ def _specs(count: int):
 def measure(args: argparse.Namespace) -> dict:
     from tailor_warp.body import build_body
 
-    row: dict[str, float | int | str] = {}
+    row: dict[str, float | int | str] = {"load_average_1min": os.getloadavg()[0], "cpu_count": os.cpu_count() or 0}
     if not args.skip_cold:
         with tempfile.TemporaryDirectory(prefix="anny-cold-") as cache:
             cold = _build_in_subprocess(cache)
-        row.update(model_build_cold_s=cold["seconds"], model_build_cold_peak_rss_mb=cold["peak_rss_mb"])
+        row.update(model_build_cold_s=cold["model_s"], model_build_cold_peak_rss_mb=cold["peak_rss_mb"])
     warm = _build_in_subprocess(None)
-    row.update(model_build_warm_s=warm["seconds"], model_build_warm_peak_rss_mb=warm["peak_rss_mb"])
+    row.update(import_torch_anny_s=warm["import_s"], model_build_warm_s=warm["model_s"],
+               model_build_warm_peak_rss_mb=warm["peak_rss_mb"])
 
     start = time.perf_counter()
     build_body()
     row["first_body_in_process_s"] = time.perf_counter() - start
     specs = _specs(args.bodies)
-    times = []
+    wall, cpu = [], []
     for spec in specs:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         build_body(spec)
-        times.append(time.perf_counter() - start)
-    with_height = [t for t, s in zip(times, specs) if s.height_cm is not None]
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    with_height = [t for t, s in zip(wall, specs) if s.height_cm is not None]
     row.update(
-        bodies=len(times),
-        body_s_mean=sum(times) / len(times),
-        body_s_max=max(times),
+        bodies=len(wall),
+        body_s_mean=sum(wall) / len(wall),
+        body_s_max=max(wall),
+        body_cpu_s_mean=sum(cpu) / len(cpu),
         body_with_height_cm_s_mean=sum(with_height) / len(with_height) if with_height else float("nan"),
         peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     )

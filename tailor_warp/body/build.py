@@ -34,7 +34,7 @@ def build_body(spec: BodySpec | None = None) -> Body:
     try:
         measurements, levels = body_measurements(vertices, topology.faces, is_arm, is_torso, marks)
     except ValueError as exc:  # an extreme local change can fold the torso beyond measuring
-        raise InvalidMeshError(f"body from {spec} cannot be measured: {exc}") from None
+        raise InvalidMeshError(f"body cannot be measured ({exc}): the phenotypes or local changes fold the torso; use milder values") from None
     marks.update(levels)
     return Body(
         vertices=vertices,
