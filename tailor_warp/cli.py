@@ -26,6 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "batch": ("tailor_warp.batch_command", "generate one avatar per prompt of a file, resumable, in parallel"),
     "body": ("tailor_warp.body.command", "build a body (Anny) and write it as a USD avatar"),
     "templates": ("tailor_warp.garments.command", "list, build and import garment templates"),
+    "fit": ("tailor_warp.fit.command", "fit a template to an avatar's body (NJF; measurement or ISM guidance)"),
 }
 
 

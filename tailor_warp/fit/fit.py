@@ -72,6 +72,8 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
         raise InvalidParameterError(f"fit iterations {settings.iterations} is negative: expected 0 or more")
     if settings.samples < 1:
         raise InvalidParameterError(f"fit samples {settings.samples} is not positive: expected at least 1")
+    if settings.symmetry not in ("vertices", "samples"):
+        raise InvalidParameterError(f"symmetry points {settings.symmetry!r} are unknown: expected 'vertices' or 'samples'")
     if garment.category not in ("upper", "lower", "full"):
         raise InvalidParameterError(f"garment category {garment.category!r} is unknown: expected upper, lower or full")
     if not np.isfinite(garment.vertices).all():
@@ -120,7 +122,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
                 "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
             }
             if symmetric:
-                terms["sym"] = settings.lambda_sym * symmetry_loss(points)
+                terms["sym"] = settings.lambda_sym * symmetry_loss(v if settings.symmetry == "vertices" else points)
             loss = sum(terms.values())
             if not torch.isfinite(loss):
                 raise InvalidMeshError(f"fit of {garment.name!r} diverged at iteration {it} (loss {loss.item()}): "

@@ -1,0 +1,56 @@
+"""``tailor bench fit``: one garment fitted to one body with the default settings, timed.
+
+The garment is the ``--template`` (tshirt by default) built for the average Anny body, with a hem
+and sleeve target when the template has them; the fit runs ``--iterations`` (600) with
+``--samples`` surface samples per iteration (the paper's 50 000 by default). Timed: the whole of
+``fit_garment`` (setup, factorization, iterations, the report), after one untimed 2-iteration fit
+that compiles the Warp kernels. Torch runs one thread, like Warp's CPU backend (on a shared
+machine more threads only contend). ``seconds_per_iteration`` divides the whole time by the
+iteration count, so it includes the setup.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--template", default="tshirt", help="template to fit (default: %(default)s)")
+    parser.add_argument("--iterations", type=int, default=600, help="iterations (default: %(default)s)")
+    parser.add_argument("--samples", type=int, default=50_000, help="surface samples per iteration (default: %(default)s)")
+    parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA when available)")
+
+
+def measure(args: argparse.Namespace) -> dict:
+    import torch
+
+    from tailor_warp.body import build_body
+    from tailor_warp.devices import resolve_device
+    from tailor_warp.fit import FitSettings, fit_garment
+    from tailor_warp.garments import build_garment
+    from tailor_warp.spec import GarmentSpec
+
+    torch.set_num_threads(1)
+    device = resolve_device(args.device)
+    body = build_body()
+    garment = build_garment(args.template, body, device=device)
+    fit = {}
+    if any(k.startswith("hem") for k in garment.boundaries):
+        fit["length"] = "hip" if garment.category == "upper" else "knee"
+    if any(k.startswith("cuff") for k in garment.boundaries):
+        fit["sleeve"] = "elbow"
+    spec = GarmentSpec(category=garment.category, template=garment.template, fit=fit)
+    fit_garment(garment, body, spec, settings=FitSettings(iterations=2, samples=1000, device=device))  # compile
+    _, report = fit_garment(garment, body, spec, settings=FitSettings(iterations=args.iterations, samples=args.samples, device=device))
+    return {
+        "template": garment.template,
+        "vertices": len(garment.vertices),
+        "iterations": report.iterations,
+        "samples": args.samples,
+        "seconds": round(report.seconds, 3),
+        "seconds_per_iteration": round(report.seconds / max(report.iterations, 1), 4),
+        "device": device,
+        "penetration_share": report.penetration_share,
+        "max_target_error_cm": round(max((t.error_cm for t in report.targets), default=0.0), 3),
+        "min_angle_deg": round(report.min_angle_after_deg, 2),
+    }

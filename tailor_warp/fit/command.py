@@ -1,0 +1,122 @@
+"""``tailor fit``: fit one template to an avatar's body and add (or replace) its garment layer.
+
+    tailor fit --avatar out/avatar.usda --template tshirt [--library DIR] [--spec JSON]
+               [--guidance measure|ism] [--model DIR] [--iters N] [--samples N]
+
+The garment is built fresh from the template for the avatar's body (so running the command again
+gives the same garment, not a refit of a refit), fitted, and written as ``garments/<id>.usda``;
+the fit report goes into ``report.json`` beside the avatar under ``fit.<id>``. ``--spec`` is a
+JSON object (inline or a file) holding a garment spec (``{"fit": {"length": "knee"}}``; template
+and category default to the template's) or a whole avatar spec, whose garment of that template is
+used. ``--guidance ism`` needs ``--model``, a local diffusers Stable Diffusion 3 folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--avatar", required=True, metavar="PATH", help="avatar.usda written by 'tailor body'")
+    parser.add_argument("--template", required=True, metavar="NAME", help="template name (see 'tailor templates list')")
+    parser.add_argument("--library", action="append", default=[], metavar="DIR", help="a user template library (repeatable)")
+    parser.add_argument("--spec", metavar="JSON", help="garment or avatar spec: inline JSON or a .json file")
+    parser.add_argument("--guidance", choices=("measure", "ism"), default="measure",
+                        help="what drives the shape: measurement targets (default, offline) or ISM on --model")
+    parser.add_argument("--model", metavar="DIR", help="local diffusers Stable Diffusion 3 folder (for --guidance ism)")
+    parser.add_argument("--prompt", help="text for ISM (default: the spec's geometry description or description)")
+    parser.add_argument("--iters", type=int, default=600, metavar="N", help="optimization iterations (default 600)")
+    parser.add_argument("--samples", type=int, default=50_000, metavar="N", help="surface samples per iteration (default 50000)")
+    parser.add_argument("--id", metavar="ID", help="garment name in the avatar (default: the template name)")
+    parser.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when available)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the samples and views")
+
+
+def run(args: argparse.Namespace) -> int:
+    from tailor_warp.atomic import write_json_atomic
+    from tailor_warp.body import read_body
+    from tailor_warp.devices import resolve_device
+    from tailor_warp.errors import InvalidParameterError
+    from tailor_warp.fit import FitSettings, fit_garment
+    from tailor_warp.garments import build_garment, find_template, write_garment_layer
+
+    info = find_template(args.template, args.library)  # an unknown name fails before anything is read
+    spec = garment_spec(args.spec, info.name, info.category)
+    if args.guidance == "ism" and not args.model:
+        raise InvalidParameterError("--guidance ism needs --model DIR: a local diffusers Stable Diffusion 3 folder")
+    device = resolve_device(args.device)
+    settings = FitSettings(iterations=args.iters, samples=args.samples, seed=args.seed, device=device)
+    body = read_body(args.avatar)
+    garment = build_garment(info.name, body, library_dirs=args.library, name=args.id, device=device)
+    guidance: Any = "measure"
+    if args.guidance == "ism":
+        from tailor_warp.fit.ism import ISMGuidance
+
+        prompt = args.prompt or spec.geometry_description or spec.description or info.description or info.name
+        guidance = ISMGuidance.from_pretrained(args.model, prompt, device=device, seed=args.seed)
+    fitted, report = fit_garment(garment, body, spec, guidance=guidance, settings=settings, progress=True)
+    layer = write_garment_layer(args.avatar, fitted)
+    report_path = Path(args.avatar).parent / "report.json"
+    write_json_atomic(report_path, merged_report(report_path, fitted.name, report.to_dict()))
+    log.info("wrote %s (%d vertices) in %.1f s: %.3f %% of samples deeper than 2 mm, %s", layer, report.vertices,
+             report.seconds, 100 * report.penetration_share,
+             ", ".join(f"{t.kind} off by {t.error_cm:.2f} cm" for t in report.targets) or "no targets")
+    return 0
+
+
+def garment_spec(text: str | None, template: str, category: str):
+    """The ``GarmentSpec`` that ``--spec`` names (inline JSON or a file), defaulting to the template's."""
+    from tailor_warp.errors import InputFileError, InvalidParameterError, unknown_name_error
+    from tailor_warp.spec import AvatarSpec, GarmentSpec
+
+    if not text:
+        return GarmentSpec(category=category, template=template)
+    if text.lstrip().startswith("{"):
+        source, raw = "--spec", text
+    else:
+        path = Path(text)
+        if not path.is_file():
+            raise InputFileError(f"spec file {text!r} does not exist: expected inline JSON or a .json file")
+        source, raw = str(path), path.read_text()
+    try:
+        data = json.loads(raw)
+    except json.JSONDecodeError as exc:
+        raise InvalidParameterError(f"spec {source} is not valid JSON ({exc}): expected a JSON object") from None
+    if not isinstance(data, dict):
+        raise InvalidParameterError(f"spec {source} is a {type(data).__name__}: expected a JSON object")
+    if "garments" in data:
+        avatar = AvatarSpec.from_dict(data)
+        for g in avatar.garments:
+            if g.template == template:
+                return g
+        raise InvalidParameterError(f"avatar spec {source} has no garment of template {template!r}: "
+                                    f"expected one of {[g.template for g in avatar.garments]}")
+    names = {f.name for f in dataclasses.fields(GarmentSpec)}
+    for key in data:
+        if key not in names:
+            raise unknown_name_error("garment spec field", key, names)
+    fields = {"category": category, "template": template, **data}
+    if fields["template"] != template:
+        raise InvalidParameterError(f"spec {source} is for template {fields['template']!r}: expected {template!r} (--template)")
+    return AvatarSpec.from_dict({"garments": [fields]}).garments[0]  # validated as any spec from JSON
+
+
+def merged_report(path: Path, garment: str, figures: dict[str, Any]) -> dict[str, Any]:
+    """report.json's content with this garment's fit figures set under ``fit``; other keys kept."""
+    data: dict[str, Any] = {}
+    if path.is_file():
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            log.warning("%s is not valid JSON: starting a new report", path)
+        if not isinstance(data, dict):
+            data = {}
+    data.setdefault("fit", {})[garment] = figures
+    return data
