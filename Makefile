@@ -29,9 +29,11 @@ $(STAMP): pyproject.toml
 demo: install
 	$(BIN)/tailor body -o $(DEMO_OUT)/avatar.usda
 
-# pytest exits 5 when it collected no test; that is a broken suite, not a pass.
+# pytest exits 5 when it collected no test; that is a broken suite, not a pass. The pytest script
+# (not `python -m pytest`) keeps the checkout root off sys.path: its kernels/ folder would shadow
+# the `kernels` package that transformers imports.
 test: install
-	@$(BIN)/python -m pytest $(PYTEST_ARGS); rc=$$?; \
+	@$(BIN)/pytest $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests: failing on purpose"; exit 1; fi; exit $$rc
 
 clean:

@@ -21,6 +21,7 @@ from tailor_warp.errors import TailorError
 
 # subcommand -> (module with add_arguments/run, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
+    "generate": ("tailor_warp.generate_command", "generate an avatar from a prompt: body, fitted garments, simcheck, USD"),
     "bench": ("tailor_warp.bench.command", "run a benchmark and print its figures"),
     "parse": ("tailor_warp.parse.command", "parse a prompt into an AvatarSpec (rules offline, or an LLM endpoint)"),
     "batch": ("tailor_warp.batch_command", "generate one avatar per prompt of a file, resumable, in parallel"),
@@ -37,22 +38,29 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with one subparser per stage command."""
+def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
+    """The top-level parser; only the command named in ``argv`` gets its arguments (and import).
+
+    Importing one stage's command module per call keeps ``tailor --help`` fast and keeps one
+    stage's import failure from breaking every other command.
+    """
     parser = _Parser(prog="tailor", description="Text to CG-ready 3D avatars as layered USD.")
     parser.add_argument("--version", action="version", version=f"tailor-warp {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    chosen = next((a for a in argv if a in COMMANDS), None)
     for name, (module, help_text) in COMMANDS.items():
         command = sub.add_parser(name, help=help_text, description=help_text)
         command.set_defaults(_module=module)
-        importlib.import_module(module).add_arguments(command)
+        if name == chosen:
+            importlib.import_module(module).add_arguments(command)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``tailor`` command; returns the exit code."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
     if args.command is None:

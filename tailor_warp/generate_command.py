@@ -1,0 +1,40 @@
+"""``tailor generate "prompt" -o out/NAME``: the main job, one prompt to one layered USD avatar."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from tailor_warp.pipeline import DEFAULT_PROMPT
+
+    parser.add_argument("prompt", nargs="?", default=DEFAULT_PROMPT, help=f"what to make (default: {DEFAULT_PROMPT!r})")
+    parser.add_argument("-o", "--out", required=True, help="the avatar's output folder (avatar.usda and its layers)")
+    parser.add_argument("--seed", type=int, default=0, help="one seed drives everything: same seed, same avatar")
+    parser.add_argument("--backend", choices=("rules", "llm"), default="rules", help="prompt parser (default: rules, offline)")
+    parser.add_argument("--library", action="append", default=[], metavar="DIR", help="a user template folder (repeatable)")
+    parser.add_argument("--guidance", choices=("measure", "ism"), default="measure", help="what drives the fit (default: measure)")
+    parser.add_argument("--model", metavar="DIR", help="local SD3 diffusers folder for --guidance ism")
+    parser.add_argument("--iters", type=int, help="fit iterations per garment (default: 600, the paper's)")
+    parser.add_argument("--samples", type=int, help="surface samples per fit iteration (default: 50000)")
+    parser.add_argument("--frames", type=int, help="simcheck frames at 60 fps (default: 120, i.e. 2 s)")
+    parser.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when present)")
+    parser.add_argument("--cache", metavar="DIR", help="stage cache folder (default: $TAILOR_CACHE_DIR or ~/.cache/tailor-warp)")
+    parser.add_argument("--force", action="store_true", help="recompute every stage, ignoring the cache")
+    parser.add_argument("--no-previews", action="store_true", help="skip the PNG previews")
+    parser.add_argument("--json", action="store_true", help="print report.json's summary as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from tailor_warp.pipeline import GenerateSettings, generate
+
+    settings = GenerateSettings(
+        parse_backend=args.backend, libraries=tuple(args.library), guidance=args.guidance, model_dir=args.model,
+        fit_iterations=args.iters, fit_samples=args.samples, sim_frames=args.frames, device=args.device,
+        cache_dir=args.cache, force=args.force, previews=not args.no_previews, progress=not args.json,
+    )
+    summary = generate(args.prompt, args.out, seed=args.seed, settings=settings)
+    if args.json:
+        print(json.dumps({k: summary[k] for k in ("prompt", "seed", "ready", "avatar", "seconds", "cached")}))
+    return 0 if summary["ready"] else 3

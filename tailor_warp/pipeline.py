@@ -1,0 +1,265 @@
+"""``generate()``: one prompt (or spec) and a seed in, one avatar folder out.
+
+parse -> body -> garments (templates built on the body) -> fit -> simcheck -> USD layers ->
+previews -> report.json. Each stage's result is kept in a content-keyed cache
+(:mod:`tailor_warp.cache`), so re-running with only one garment's spec changed rebuilds that
+garment alone and reuses the body and the other garments.
+
+The output folder is written whole into a temporary folder beside it and renamed into place, so a
+failed run leaves the previous avatar (if any) untouched and never a half-written one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import os
+import pickle
+import shutil
+import time
+import uuid
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
+
+from tailor_warp import __version__
+from tailor_warp.atomic import ensure_writable_dir, write_json_atomic
+from tailor_warp.cache import cached_stage, package_versions, source_digest
+from tailor_warp.errors import InvalidParameterError
+from tailor_warp.spec import AvatarSpec, GarmentSpec
+
+log = logging.getLogger(__name__)
+
+DEFAULT_PROMPT = "A young woman with long brown hair, wearing a red t-shirt and blue jeans"
+DEFAULT_CACHE_DIR = Path(os.environ.get("TAILOR_CACHE_DIR", Path.home() / ".cache" / "tailor-warp"))
+
+T = TypeVar("T")
+
+
+@dataclasses.dataclass(frozen=True)
+class GenerateSettings:
+    """What ``generate`` runs with, beyond the prompt: backends, sizes and the cache.
+
+    ``fit_iterations`` and ``fit_samples`` default to the paper's 600 and 50 000;
+    ``sim_frames`` to simcheck's 2 s at 60 fps. ``cache_dir=None`` uses ``TAILOR_CACHE_DIR`` or
+    ``~/.cache/tailor-warp``; ``force`` recomputes every stage.
+    """
+
+    parse_backend: str = "rules"
+    libraries: tuple[str, ...] = ()
+    guidance: str = "measure"
+    model_dir: str | None = None
+    fit_iterations: int | None = None
+    fit_samples: int | None = None
+    sim_frames: int | None = None
+    device: str | None = None
+    cache_dir: str | None = None
+    force: bool = False
+    previews: bool = True
+    progress: bool = True
+
+
+def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
+             settings: GenerateSettings | None = None, **overrides: Any) -> dict[str, Any]:
+    """Generate one avatar into ``out_dir``; returns the summary that is also ``report.json``.
+
+    ``prompt`` is free text (parsed with ``settings.parse_backend``) or a ready ``AvatarSpec``.
+    Keyword ``overrides`` replace fields of ``settings`` (``generate(p, out, force=True)``).
+    The summary's ``ready`` says whether every garment passed simcheck.
+    """
+    settings = dataclasses.replace(settings or GenerateSettings(), **overrides)
+    out_dir = Path(out_dir)
+    ensure_writable_dir(out_dir.parent)
+    cache_dir = Path(settings.cache_dir) if settings.cache_dir else DEFAULT_CACHE_DIR
+    seconds: dict[str, float] = {}
+    hits: dict[str, bool] = {}
+
+    def stage(name: str, run: Callable[[], T]) -> T:
+        started = time.perf_counter()
+        result = run()
+        seconds[name] = round(time.perf_counter() - started, 3)
+        cached = " (cached)" if hits.get(name) else ""
+        log.info("%-9s %6.1f s%s", name, seconds[name], cached)
+        return result
+
+    spec, warnings = stage("parse", lambda: _spec(prompt, seed, settings))
+    for warning in warnings:
+        log.warning("parse: %s", warning)
+
+    body_key = {"body": spec.body, "code": source_digest("tailor_warp.body")}
+    body = stage("body", lambda: _cached(cache_dir, "body", body_key, _build_body(spec), settings, hits, "body"))
+
+    garment_keys = [{"template": g.template, "design": _design(g), "libraries": settings.libraries,
+                     "body": body_key, "code": source_digest("tailor_warp.garments")} for g in spec.garments]
+    garments = stage("garments", lambda: [
+        _cached(cache_dir, "garment", key, _build_garment(g, body, settings), settings, hits, "garments")
+        for g, key in zip(spec.garments, garment_keys)
+    ])
+
+    fit_settings = _fit_settings(settings, spec.seed)
+    fit_keys = [{"garment": key, "spec": g, "guidance": settings.guidance, "model": settings.model_dir,
+                 "settings": fit_settings, "code": source_digest("tailor_warp.fit", "tailor_warp.kernels")}
+                for g, key in zip(spec.garments, garment_keys)]
+    fits = stage("fit", lambda: [
+        _cached(cache_dir, "fit", key, _fit(g, garment, body, fit_settings, settings), settings, hits, "fit")
+        for g, garment, key in zip(spec.garments, garments, fit_keys)
+    ])
+    fitted = [garment for garment, _ in fits]
+
+    sim_key = {"fits": fit_keys, "materials": [g.material for g in spec.garments], "frames": settings.sim_frames,
+               "code": source_digest("tailor_warp.sim")}
+    sim = stage("simcheck", lambda: _cached(cache_dir, "simcheck", sim_key, _simcheck(spec.garments, fitted, body, settings),
+                                            settings, hits, "simcheck"))
+
+    summary = stage("usd", lambda: _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], sim, settings,
+                                                 seconds, hits, warnings))
+    log.info("%s: %s -> %s", "READY" if summary["ready"] else "NOT READY", spec.prompt or "(spec)", out_dir / "avatar.usda")
+    return summary
+
+
+def _spec(prompt: str | AvatarSpec, seed: int, settings: GenerateSettings) -> tuple[AvatarSpec, list[str]]:
+    if isinstance(prompt, AvatarSpec):
+        return dataclasses.replace(prompt, seed=seed), []
+    from tailor_warp.parse import parse_prompt
+
+    result = parse_prompt(prompt, settings.parse_backend, libraries=settings.libraries)
+    return dataclasses.replace(result.spec, seed=seed), list(result.warnings)
+
+
+def _cached(cache_dir: Path, name: str, key: dict, compute: Callable[[], Any], settings: GenerateSettings,
+            hits: dict[str, bool], stage_name: str) -> Any:
+    """``compute()``'s result through the stage cache (pickled: the cache is local and ours)."""
+
+    def store(folder: Path) -> None:
+        with open(folder / "result.pickle", "wb") as f:
+            pickle.dump(compute(), f, protocol=pickle.HIGHEST_PROTOCOL)
+
+    entry, hit = cached_stage(cache_dir, name, key, store, force=settings.force)
+    hits[stage_name] = hits.get(stage_name, True) and hit
+    with open(entry / "result.pickle", "rb") as f:
+        return pickle.load(f)
+
+
+def _build_body(spec: AvatarSpec) -> Callable[[], Any]:
+    def run():
+        from tailor_warp.body import build_body
+
+        return build_body(spec.body)
+
+    return run
+
+
+def _design(garment: GarmentSpec) -> dict[str, Any]:
+    """The template design parameters a garment spec sets directly (the rest the fit resolves)."""
+    from tailor_warp.garments import find_template
+
+    return {k: v for k, v in garment.fit.items() if k in find_template(garment.template).design}
+
+
+def _build_garment(garment: GarmentSpec, body, settings: GenerateSettings) -> Callable[[], Any]:
+    def run():
+        from tailor_warp.garments import build_garment
+
+        built = build_garment(garment.template, body, design=_design(garment) or None, library_dirs=settings.libraries,
+                              device=settings.device or "cpu")
+        return dataclasses.replace(built, fabric=garment.material)
+
+    return run
+
+
+def _fit_settings(settings: GenerateSettings, seed: int):
+    from tailor_warp.fit import FitSettings
+
+    values = {"seed": seed, "device": settings.device}
+    if settings.fit_iterations is not None:
+        values["iterations"] = settings.fit_iterations
+    if settings.fit_samples is not None:
+        values["samples"] = settings.fit_samples
+    return FitSettings(**values)
+
+
+def _fit(garment_spec: GarmentSpec, garment, body, fit_settings, settings: GenerateSettings) -> Callable[[], Any]:
+    def run():
+        from tailor_warp.fit import fit_garment
+
+        guidance: Any = settings.guidance
+        if guidance == "ism":
+            from tailor_warp.fit.ism import ISMGuidance
+
+            if not settings.model_dir:
+                raise InvalidParameterError("guidance 'ism' needs a model: pass --model DIR, a local SD3 diffusers folder")
+            guidance = ISMGuidance.from_pretrained(settings.model_dir, garment_spec.geometry_description or garment_spec.description,
+                                                   device=fit_settings.device)
+        fitted, report = fit_garment(garment, body, garment_spec, guidance=guidance, settings=fit_settings,
+                                     progress=settings.progress)
+        return fitted, report.to_dict()
+
+    return run
+
+
+def _simcheck(garment_specs: Sequence[GarmentSpec], garments, body, settings: GenerateSettings) -> Callable[[], Any]:
+    def run():
+        from tailor_warp.sim import simcheck
+
+        options = {} if settings.sim_frames is None else {"frames": settings.sim_frames}
+        return simcheck(body, garments, device=settings.device, progress=settings.progress, **options)
+
+    return run
+
+
+def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, sim, settings: GenerateSettings,
+                  seconds: dict[str, float], hits: dict[str, bool], warnings: list[str]) -> dict[str, Any]:
+    """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``."""
+    from tailor_warp.body import write_avatar
+    from tailor_warp.garments import write_garment_layer
+    from tailor_warp.sim import write_drape
+    from tailor_warp.usd.stage import validation_errors
+
+    started = time.perf_counter()
+    scratch = out_dir.with_name(f".{out_dir.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    try:
+        avatar = write_avatar(scratch, body)
+        for garment_spec, garment in zip(spec.garments, garments):
+            color = garment_spec.colors_rgb[0] if garment_spec.colors_rgb else None
+            write_garment_layer(avatar, garment, **({"color": color} if color else {}))
+        write_drape(avatar, sim)
+        errors = validation_errors(avatar)
+        if errors:  # our own writers broke the contract: a bug, not bad input
+            raise RuntimeError(f"the avatar written to {out_dir} fails USD validation: {errors}")
+        seconds["usd"] = round(time.perf_counter() - started, 3)
+        started = time.perf_counter()
+        if settings.previews:
+            from tailor_warp.preview import avatar_meshes, render_previews
+
+            colors = [g.colors_rgb[0] if g.colors_rgb else None for g in spec.garments]
+            render_previews(avatar_meshes(body, garments, colors), scratch / "previews", device=settings.device)
+        seconds["previews"] = round(time.perf_counter() - started, 3)
+        summary = {
+            "prompt": spec.prompt,
+            "seed": spec.seed,
+            "ready": sim.ready,
+            "avatar": str(out_dir / "avatar.usda"),
+            "spec": spec.to_dict(),
+            "warnings": warnings,
+            "seconds": dict(seconds),
+            "cached": dict(hits),
+            "fit": {g.name: r for g, r in zip(garments, fit_reports)},
+            "simcheck": sim.to_dict(),
+            "versions": {"tailor-warp": __version__, **package_versions()},
+        }
+        write_json_atomic(scratch / "report.json", summary)
+        _replace_folder(scratch, out_dir)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return summary
+
+
+def _replace_folder(new: Path, target: Path) -> None:
+    """Rename ``new`` onto ``target``; an existing ``target`` is moved aside first, then removed."""
+    old = None
+    if target.exists():
+        old = target.with_name(f".{target.name}.old-{uuid.uuid4().hex[:8]}")
+        target.rename(old)
+    new.rename(target)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
