@@ -68,6 +68,24 @@ def test_texture_tone_follows_the_phenotype_blend(avatars):
     assert darker.sum() < lighter.sum() - 0.3
 
 
+def test_texture_paints_the_eyes(avatars):
+    """The texel under the most forward point of each eyeball is the dark pupil, not skin."""
+    import OpenImageIO as oiio
+
+    from tailor_warp.body.landmarks import dominant_in, subtree
+
+    body, path = avatars["tall_slim_man"]
+    pixels = oiio.ImageBuf(str(path.parent / "textures" / "body_albedo.png")).get_pixels(oiio.FLOAT)
+    size = pixels.shape[0]
+    for joint in ("eye_L", "eye_R"):
+        eye = np.flatnonzero(dominant_in(body.skin_joints, subtree(body.skeleton, joint)))
+        front = eye[np.argmax(body.vertices[eye, 2])]
+        face, corner = np.argwhere(body.faces == front)[0]
+        u, v = body.uv[body.uv_faces[face, corner]]
+        texel = pixels[int((1.0 - v) * size), int(u * size)]
+        assert texel.max() < 0.1, texel
+
+
 def _usd_skinned_points(stage: Usd.Stage) -> np.ndarray:
     """The body's points as UsdSkel's reference skinning computes them at the default time."""
     cache = UsdSkel.Cache()

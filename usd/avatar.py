@@ -63,6 +63,6 @@ def write_avatar(out: Path | str, body: Body) -> Path:
     avatar = avatar_file(out)
     folder = ensure_writable_dir(avatar.parent)
     ensure_writable_dir(folder / Path(BODY_ALBEDO).parent)
-    write_albedo_png(folder / BODY_ALBEDO, skin_albedo(body.phenotypes))
+    write_albedo_png(folder / BODY_ALBEDO, skin_albedo(body))
     write_body_layer(folder / BODY_FILE, body, f"./{BODY_ALBEDO}")
     return write_avatar_root(avatar, [BODY_FILE])
