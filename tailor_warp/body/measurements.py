@@ -18,9 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import ConvexHull, QhullError
 
 LEVEL_SAMPLES = 24  # slices per search band: ~5 mm apart on an adult torso
 
@@ -54,6 +51,9 @@ def section_loops(vertices: np.ndarray, mesh: MeshEdges, y: float) -> list[Loop]
     Each crossing edge gives one point; two crossing edges of one face are neighbours on a curve,
     so the curves are the connected components of that neighbour graph.
     """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     above = vertices[:, 1] > y
     crossing = above[mesh.edges[:, 0]] != above[mesh.edges[:, 1]]
     face_crossing = crossing[mesh.face_edges]
@@ -74,12 +74,16 @@ def section_loops(vertices: np.ndarray, mesh: MeshEdges, y: float) -> list[Loop]
 
 def hull_perimeter(points_xz: np.ndarray) -> float:
     """Perimeter of the 2-D convex hull of ``points_xz``: a tape measure pulled around them."""
+    from scipy.spatial import ConvexHull
+
     ring = points_xz[ConvexHull(points_xz).vertices]
     return float(np.linalg.norm(ring - np.roll(ring, 1, axis=0), axis=1).sum())
 
 
 def torso_loop(vertices: np.ndarray, mesh: MeshEdges, is_arm: np.ndarray, y: float, midline_z: float) -> Loop | None:
     """The torso's cross-section at height ``y``; None where arms have merged into it (armpits)."""
+    from scipy.spatial import ConvexHull, QhullError  # scipy loads on first use: `tailor --help` stays quick
+
     for loop in section_loops(vertices, mesh, y):
         if len(loop.points) < 8 or not loop.points[:, 0].min() < 0.0 < loop.points[:, 0].max():
             continue  # a limb or a finger: it cannot enclose the midline
