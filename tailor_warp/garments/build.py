@@ -53,7 +53,8 @@ def _built(info: TemplateInfo, body: Body, design: dict | None, h: float, name: 
     params = designs.checked_design(info.name, info.design, design)
     pattern = designs.FAMILIES[info.family](body_sizes(body), info.name, info.category, params)
     mesh = stitch(pattern, body_sizes(body), h)
-    vertices = relax(mesh.vertices, mesh.edges, mesh.rest_lengths, mesh.mirror, body_collider(body, device), show_progress=show_progress)
+    vertices = relax(mesh.vertices, mesh.edges, mesh.rest_lengths, mesh.mirror, mesh.faces, body_collider(body, device),
+                     show_progress=show_progress)
     joints, weights = transfer_skin_weights(vertices, mesh.faces, body)
     log.debug("built %s: %d vertices in %.1f s", info.name, len(vertices), time.perf_counter() - started)
     return Garment(

@@ -51,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     imp.add_argument("--library", default=str(DEFAULT_LIBRARY), metavar="DIR", help=f"user template library (default {DEFAULT_LIBRARY})")
     imp.add_argument("--avatar", metavar="PATH", help="align to this avatar's body (default: an average body)")
     imp.add_argument("--description", default="", help="words the prompt parser matches against")
+    imp.add_argument("--units", choices=("m", "cm", "mm", "in"), help="the file's length unit (default: from the file, or guessed)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -100,7 +101,7 @@ def _import(args: argparse.Namespace) -> int:
 
         body = build_body()
     garment = import_garment(args.file, body, args.name, category=args.category, library_dir=args.library,
-                             description=args.description)
+                             description=args.description, units=args.units)
     log.info("imported %s into %s as %r (%s, %d vertices)", args.file, args.library, garment.name, garment.category,
              len(garment.vertices))
     return 0

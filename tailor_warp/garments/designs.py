@@ -18,11 +18,14 @@ import numpy as np
 
 from tailor_warp.errors import InvalidParameterError, check_range, unknown_name_error
 from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, curve, line
+from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
 
 HEM_LEVELS = ("waist", "high_hip", "hip", "crotch", "thigh", "above_knee", "knee", "midi", "calf", "ankle")
 SLEEVE_LENGTHS = ("none", "cap", "short", "elbow", "three_quarter", "wrist")
 FLOOR_CLEARANCE = 0.03  # m: the longest hem stays this far above the floor (and the feet)
+CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
+MAX_SPREAD = 0.95  # a cone flatter than this would stand out from the body like a disc
 
 
 def hem_height(sizes: Sizes, level: str, offset: float) -> float:
@@ -74,9 +77,10 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
     levels, girths = _torso_girths(sizes, ease, design["waist_shaping"], hem_y, hem_g)
     ring = lambda y: float(np.interp(y, levels, girths)) / 4.0  # noqa: E731 - a half panel is a quarter ring
 
-    sx, sy = sizes.shoulder_point
-    nx, ny = sizes.neck_point
-    nx += design["neck_width"]
+    # the shoulder seam as placed on the body, plus the length the panels need over the shoulders
+    lift = shoulder_excess(sizes)
+    sx = sizes.shoulder_point[0]
+    nx = sizes.neck_point[0] + design["neck_width"]
     if design["strap_width"] > 0:  # sleeveless: the shoulder narrows to a strap
         sx = min(sx, nx + design["strap_width"])
     sleeve = design["sleeve"]
@@ -85,8 +89,9 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
     bicep = sizes.girths["bicep"] + design["sleeve_ease"]
     # with a sleeve, the armhole must be long enough to take the sleeve's width
     depth = max(0.10, 0.55 * bicep) if sleeve != "none" else design["armhole_depth"]
-    shoulder_y = sy
-    pit_y = shoulder_y - depth
+    shoulder_y = float(shoulder_line(sizes, np.array([sx]))[0]) + lift
+    ny = float(shoulder_line(sizes, np.array([nx]))[0]) + lift
+    pit_y = shoulder_y - lift - depth
     pit_w = ring(pit_y)
     waist_y = h["waist"]
 
@@ -228,7 +233,11 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
 
 
 def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
-    """A front and a back panel cut on the fold, from the waist to the hem, flared by ``flare``."""
+    """A front and a back panel cut on the fold, from the waist to the hem, flared by ``flare``.
+
+    A flared skirt (``flare`` from ``CONE_FLARE``) is cut as pieces of an annulus, which hang as a
+    cone from the waist; a straighter one follows the hips and narrows or widens to the hem.
+    """
     h, g = sizes.heights, sizes.girths
     ease = design["ease"]
     top_y = h["waist"] - design["rise_drop"]
@@ -238,6 +247,8 @@ def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
     waist = float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + 0.5 * ease + 0.02
     hip_y = min(h["hip"], top_y - 0.06)
     hip = max(g["hip"] + ease, waist)
+    if design["flare"] >= CONE_FLARE:
+        return _flared_skirt(name, category, design, top_y, hem_y, hip_y, waist, hip)
     # a narrow hem still has to pass around both legs
     hem = max(hip * design["flare"], 2.0 * g["knee"] + 0.12)
     levels = np.array([hem_y, hip_y, top_y])
@@ -257,6 +268,41 @@ def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
     common = dict(part="torso", anchor="span", levels=levels, girths=girths)
     front = Panel("front", half(), Placement(turn=0.0, turn_end=0.25, **common), fold="fold")
     back = Panel("back", _flip(half()), Placement(turn=0.25, turn_end=0.5, **common), fold="fold")
+    seams = [Seam(("front", "side"), ("back", "side"))]
+    boundaries = {("front", "hem"): "hem", ("back", "hem"): "hem", ("front", "waist"): "waist", ("back", "waist"): "waist"}
+    return Pattern(name, category, [front, back], seams, boundaries, dict(design))
+
+
+def _arc(name: str, rho: float, a0: float, a1: float, apex: float) -> Edge:
+    """A circular arc of radius ``rho`` around (0, ``apex``) from angle ``a0`` to ``a1`` (0 is straight
+    down, positive toward +u), as a cubic Bézier (within 0.03 % of the circle for a quarter turn)."""
+    point = lambda a: np.array([rho * np.sin(a), apex - rho * np.cos(a)])  # noqa: E731
+    tangent = lambda a: np.array([np.cos(a), np.sin(a)])  # noqa: E731
+    handle = 4.0 / 3.0 * np.tan((a1 - a0) / 4.0) * rho
+    return curve(name, point(a0), point(a0) + handle * tangent(a0), point(a1) - handle * tangent(a1), point(a1))
+
+
+def _flared_skirt(name: str, category: str, design: dict, top_y: float, hem_y: float, hip_y: float, waist: float, hip: float) -> Pattern:
+    """Quarter-annulus pieces of a cone from the waist, wide enough to clear the hips."""
+    drop, hip_drop = top_y - hem_y, max(top_y - hip_y, 0.05)
+    hem = max(hip * design["flare"], waist + (hip - waist) * drop / hip_drop)
+    # slant length and spread of the cone whose vertical length is `drop`
+    radial = (hem - waist) / (2.0 * np.pi)
+    slant = float(np.hypot(drop, radial))
+    spread = min(radial / slant, MAX_SPREAD)
+    angle = 2.0 * np.pi * spread / 4.0  # of a half panel, in the flat pattern
+    rho_w = waist / (4.0 * angle)
+    rho_h = rho_w + slant
+    apex = top_y + rho_w
+    edges = [
+        _arc("hem", rho_h, 0.0, angle, apex),
+        line("side", (rho_h * np.sin(angle), apex - rho_h * np.cos(angle)), (rho_w * np.sin(angle), apex - rho_w * np.cos(angle))),
+        _arc("waist", rho_w, angle, 0.0, apex),
+        line("fold", (0.0, top_y), (0.0, apex - rho_h)),
+    ]
+    common = dict(part="torso", anchor="cone", apex=apex, apex_height=top_y + rho_w * np.sqrt(1.0 - spread**2), spread=spread)
+    front = Panel("front", edges, Placement(turn=0.0, **common), fold="fold")
+    back = Panel("back", _flip(edges), Placement(turn=0.5, **common), fold="fold")
     seams = [Seam(("front", "side"), ("back", "side"))]
     boundaries = {("front", "hem"): "hem", ("back", "hem"): "hem", ("front", "waist"): "waist", ("back", "waist"): "waist"}
     return Pattern(name, category, [front, back], seams, boundaries, dict(design))

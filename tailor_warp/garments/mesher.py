@@ -50,7 +50,11 @@ def _hex_lattice(lo: np.ndarray, hi: np.ndarray, h: float) -> np.ndarray:
 
 def _delaunay_inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     faces = Delaunay(points).simplices.astype(np.int64)
-    faces = faces[_inside_chunked(points[faces].mean(axis=1), polygon)]
+    # only a triangle of three outline points can lie outside (across a concave stretch)
+    m = len(polygon)
+    suspect = np.flatnonzero((faces < m).all(axis=1))
+    outside = suspect[~_inside_chunked(points[faces[suspect]].mean(axis=1), polygon)]
+    faces = np.delete(faces, outside, axis=0)
     p = points[faces]  # counter-clockwise, like the outline
     cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
     faces[cross < 0] = faces[cross < 0][:, [0, 2, 1]]
@@ -61,8 +65,10 @@ def _delaunay_inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
 
 def _missing_outline_segments(faces: np.ndarray, m: int) -> np.ndarray:
     edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    have = set(map(tuple, edges.tolist()))
-    return np.array([i for i in range(m) if tuple(sorted((i, (i + 1) % m))) not in have], dtype=np.int64)
+    n = int(faces.max()) + 1 if len(faces) else m
+    i = np.arange(m)
+    outline = np.sort(np.stack([i, (i + 1) % m], axis=1), axis=1)
+    return i[~np.isin(outline[:, 0] * n + outline[:, 1], edges[:, 0] * n + edges[:, 1])]
 
 
 def _triangulate(points: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -113,8 +119,11 @@ def triangulate_outline(outline: np.ndarray, h: float, name: str = "panel") -> t
         interior = np.arange(m, len(points))
         ok = counts[interior] > 0
         moved[interior[ok]] = sums[interior[ok]] / counts[interior[ok], None]
-        # a point smoothed out of a concave outline stays where it was
-        inside = _inside_chunked(moved[m:], outline)
+        # a point smoothed out of a concave outline stays where it was (only points near the
+        # outline can leave it)
+        near = np.flatnonzero(cKDTree(fine).query(moved[m:])[0] < h)
+        inside = np.ones(len(points) - m, dtype=bool)
+        inside[near] = _inside_chunked(moved[m:][near], outline)
         points[m:][inside] = moved[m:][inside]
         points, faces = _triangulate(points, m)
     used = np.unique(faces)

@@ -84,6 +84,10 @@ class Placement:
     interpolated from ``girths`` at ``levels`` (axis levels). Legs with ``hip_blend = (low, high)``
     blend from the leg ring below ``low`` into the hip ring above ``high`` (girths ``hip_girths``
     at ``hip_levels``, arc ``hip_turns``): trousers above the crotch.
+
+    ``anchor="cone"``: the panel is a piece of an annulus around the point (0, ``apex``) and
+    wraps, exactly, a cone around the torso axis whose tip is at height ``apex_height`` and whose
+    radius grows by ``spread`` per meter of slant (a flared skirt); u = 0 sits at ``turn``.
     """
 
     part: str
@@ -97,6 +101,9 @@ class Placement:
     hip_levels: np.ndarray = field(default_factory=lambda: np.zeros(0))
     hip_girths: np.ndarray = field(default_factory=lambda: np.zeros(0))
     hip_turns: tuple[float, float] = (0.0, 0.25)
+    apex: float = 0.0
+    apex_height: float = 0.0
+    spread: float = 0.0
 
 
 @dataclass

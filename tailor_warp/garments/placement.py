@@ -16,8 +16,8 @@ from tailor_warp.errors import InvalidParameterError
 from tailor_warp.garments.pattern import Panel, Placement
 from tailor_warp.garments.sizing import Sizes
 
-SHOULDER_LIFT = 0.012  # m the shoulder seam is placed above the top of the body
-DOME = 0.09  # m below the shoulder line over which a top curves from upright to flat
+SHOULDER_LIFT = 0.02  # m the shoulder seam is placed above the top of the body
+DOME = 0.13  # m below the shoulder line over which a top curves from upright to flat
 _PHI = np.linspace(0.0, 2.0 * np.pi, 257)
 
 
@@ -68,15 +68,40 @@ def _torso(sizes: Sizes, y: np.ndarray, s: np.ndarray, girth: np.ndarray) -> np.
     return np.stack([xz[:, 0], y, cz + xz[:, 1]], axis=1)
 
 
-def _shoulder_flatten(sizes: Sizes, p: np.ndarray) -> np.ndarray:
-    """Bend a top's torso over the shoulders: depth shrinks to nothing at the shoulder line."""
+def shoulder_line(sizes: Sizes, x: np.ndarray) -> np.ndarray:
+    """Height of a top's shoulder seam above lateral position ``x``, as placed on the body."""
     (nx, ny), (sx, sy) = sizes.neck_point, sizes.shoulder_point
-    ridge = np.interp(np.abs(p[:, 0]), [nx, sx], [ny, sy]) + SHOULDER_LIFT
-    factor = np.sqrt(np.clip((ridge - p[:, 1]) / DOME, 0.0, 1.0))
-    _, _, _, cz = sizes.torso_at(p[:, 1])
+    return np.interp(np.abs(x), [nx, sx], [ny, sy]) + SHOULDER_LIFT
+
+
+def shoulder_excess(sizes: Sizes) -> float:
+    """How much longer a panel is over the shoulder dome than the dome is high.
+
+    The dome (see :func:`_shoulder_flatten`) is a quarter of a parabola from the torso's half
+    depth at the armpits to the seam; patterns add this much above the shoulder line so the
+    front and back reach the seam without stretching.
+    """
+    _, _, depth, _ = sizes.torso_at(np.array([sizes.heights["armpit"]]))
+    t = np.linspace(0.0, 1.0, 400)
+    y, z = DOME * t, float(depth[0]) * np.sqrt(1.0 - t)
+    return float(np.hypot(np.diff(y), np.diff(z)).sum()) - DOME
+
+
+def _shoulder_flatten(sizes: Sizes, p: np.ndarray) -> np.ndarray:
+    """Bend a top's torso over the shoulders: depth shrinks to nothing at the shoulder line.
+
+    Panels reach ``shoulder_excess`` above the shoulder line, so the band below it is squeezed
+    in height to end at the line; curving over the dome gives that length back.
+    """
+    ridge = shoulder_line(sizes, p[:, 0])
+    start = ridge - DOME
+    excess = shoulder_excess(sizes)
+    y = np.where(p[:, 1] > start, start + (p[:, 1] - start) * DOME / (DOME + excess), p[:, 1])
+    factor = np.sqrt(np.clip((ridge - y) / DOME, 0.0, 1.0))
+    _, _, _, cz = sizes.torso_at(y)
     out = p.copy()
     out[:, 2] = cz + (p[:, 2] - cz) * factor
-    out[:, 1] = np.minimum(p[:, 1], ridge)
+    out[:, 1] = np.minimum(y, ridge)
     return out
 
 
@@ -116,9 +141,23 @@ def _limb(center: np.ndarray, tangent: np.ndarray, s: np.ndarray, girth: np.ndar
     return center + radius * (np.cos(theta)[:, None] * front + np.sin(theta)[:, None] * side)
 
 
+def _cone(sizes: Sizes, pl: Placement, points: np.ndarray) -> np.ndarray:
+    """The isometric wrap of an annulus piece around the cone of ``pl`` (see Placement)."""
+    rel = points - [0.0, pl.apex]
+    rho = np.linalg.norm(rel, axis=1)
+    alpha = np.arctan2(rel[:, 0], -rel[:, 1])  # 0 straight down the fold, positive toward +u
+    k = pl.spread
+    theta = 2.0 * np.pi * pl.turn + alpha / k
+    y = pl.apex_height - rho * np.sqrt(1.0 - k * k)
+    _, _, _, cz = sizes.torso_at(np.array([pl.apex_height]))
+    return np.stack([k * rho * np.sin(theta), y, cz[0] + k * rho * np.cos(theta)], axis=1)
+
+
 def place_panel(panel: Panel, points: np.ndarray, outline: np.ndarray, sizes: Sizes) -> np.ndarray:
     """3D positions (N, 3) of a left-side panel's 2D ``points`` wrapped around its body part."""
     pl = panel.placement
+    if pl.anchor == "cone":
+        return _cone(sizes, pl, points)
     level = points[:, 1] + pl.v0
     girth = np.interp(level, pl.levels, pl.girths)
     s = _arc(pl, (pl.turn, pl.turn_end), girth, points, outline)

@@ -15,13 +15,22 @@ from __future__ import annotations
 import numpy as np
 from rich.progress import track
 
+from tailor_warp.garments.mesher import triangle_angles
 from tailor_warp.kernels import BodyMesh, body_mesh
 from tailor_warp.kernels.collision import query_closest
 from tailor_warp.types import Body
 
 CLEARANCE = 0.004  # m kept between cloth vertices and the body's surface
-ITERATIONS = 240
+ITERATIONS = 200
 COLLIDE_EVERY = 4
+# Between full collision queries (every FULL_EVERY iterations) only vertices that were within
+# NEAR of the body are checked: a vertex cannot travel that far in so few iterations.
+FULL_EVERY = 24
+NEAR = 0.03
+POLISH_BELOW_DEG = 24.0
+POLISH_RINGS = 5
+POLISH_ITERATIONS = 300
+POLISH_ROUNDS = 2
 RELAXATION = 1.6  # Jacobi over-relaxation of the edge constraints (converges for < 2)
 
 
@@ -30,40 +39,80 @@ def body_collider(body: Body, device: str = "cpu") -> BodyMesh:
     return body_mesh(body.vertices, body.faces, device=device, sign="normal")
 
 
-def push_out(points: np.ndarray, collider: BodyMesh, clearance: float = CLEARANCE) -> np.ndarray:
-    """``points`` with every one inside the body, or closer than ``clearance``, moved out to it."""
+def signed_offsets(points: np.ndarray, collider: BodyMesh) -> tuple[np.ndarray, np.ndarray]:
+    """(closest body points, signed distances) of ``points``: negative inside."""
     import warp as wp
 
-    p = np.asarray(points, dtype=np.float64)
-    closest, signs = query_closest(wp.array(p.astype(np.float32), dtype=wp.vec3, device=collider.device), collider)
+    closest, signs = query_closest(wp.array(np.asarray(points, dtype=np.float32), dtype=wp.vec3, device=collider.device), collider)
     c = closest.numpy().astype(np.float64)
-    sign = signs.numpy().astype(np.float64)
-    offset = p - c
-    dist = np.linalg.norm(offset, axis=1)
-    near = (sign * dist < clearance) & (dist > 1e-9)
-    outward = offset[near] / dist[near, None] * sign[near, None]
+    return c, signs.numpy().astype(np.float64) * np.linalg.norm(points - c, axis=1)
+
+
+def push_out(points: np.ndarray, collider: BodyMesh, clearance: float = CLEARANCE, only: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | np.ndarray:
+    """``points`` with every one inside the body, or closer than ``clearance``, moved out to it.
+
+    With ``only`` (indices), just those points are checked, and their signed distances are
+    returned too.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    idx = np.arange(len(p)) if only is None else only
+    c, d = signed_offsets(p[idx], collider)
+    hit = (d < clearance) & (np.abs(d) > 1e-9)
+    outward = (p[idx][hit] - c[hit]) / d[hit, None]  # the sign turns inside offsets outward
     out = p.copy()
-    out[near] = c[near] + outward * clearance
-    return out
+    out[idx[hit]] = c[hit] + outward * clearance
+    return out if only is None else (out, d)
 
 
-def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.ndarray, collider: BodyMesh,
-          iterations: int = ITERATIONS, show_progress: bool = False) -> np.ndarray:
-    """Vertices settled so edges take their ``rest`` lengths, outside the body, mirror symmetric."""
-    x = np.asarray(vertices, dtype=np.float64).copy()
+def _jacobi(x: np.ndarray, edges: np.ndarray, rest: np.ndarray, movable: np.ndarray | None, collider: BodyMesh,
+            mirror: np.ndarray, iterations: int, show_progress: bool = False) -> np.ndarray:
+    """``iterations`` rounds of edge-length projection, collisions and mirroring on ``x``.
+
+    With ``movable`` (a boolean mask) only those vertices move, along the edges that touch them.
+    """
+    if movable is not None:
+        keep = movable[edges[:, 0]] | movable[edges[:, 1]]
+        edges, rest = edges[keep], rest[keep]
     i, j = edges[:, 0], edges[:, 1]
     n = len(x)
-    degree = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
-    degree = np.maximum(degree, 1).astype(np.float64)[:, None]
+    degree = np.maximum(np.bincount(i, minlength=n) + np.bincount(j, minlength=n), 1).astype(np.float64)[:, None]
     has_mirror = mirror >= 0
+    everyone = np.arange(n) if movable is None else np.flatnonzero(movable)
+    near = everyone
     steps = track(range(iterations), description="relaxing garment") if show_progress else range(iterations)
     for it in steps:
         d = x[j] - x[i]
         length = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
         corr = (0.5 * (length - rest) / length)[:, None] * d
         delta = np.stack([np.bincount(i, corr[:, k], n) - np.bincount(j, corr[:, k], n) for k in range(3)], axis=1)
+        if movable is not None:
+            delta[~movable] = 0.0
         x += RELAXATION * delta / degree
-        if it % COLLIDE_EVERY == 0 or it == iterations - 1:
-            x = push_out(x, collider)
+        if it % FULL_EVERY == 0:
+            x, dist = push_out(x, collider, only=everyone)
+            near = everyone[dist < NEAR]
+        elif it % COLLIDE_EVERY == 0:
+            x, _ = push_out(x, collider, only=near)
         x[has_mirror] = 0.5 * (x[has_mirror] + x[mirror[has_mirror]] * [-1.0, 1.0, 1.0])
+    return x
+
+
+def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.ndarray, faces: np.ndarray, collider: BodyMesh,
+          iterations: int = ITERATIONS, show_progress: bool = False) -> np.ndarray:
+    """Vertices settled so edges take their ``rest`` lengths, outside the body, mirror symmetric.
+
+    Jacobi iterations converge slowly where the placement was far off (around seams that were
+    pulled together); those patches, found by their misshapen triangles, get extra iterations of
+    their own.
+    """
+    x = _jacobi(np.asarray(vertices, dtype=np.float64).copy(), edges, rest, None, collider, mirror, iterations, show_progress)
+    for _ in range(POLISH_ROUNDS):
+        bad = triangle_angles(x, faces).min(axis=1) < POLISH_BELOW_DEG
+        if not bad.any():
+            break
+        movable = np.zeros(len(x), dtype=bool)
+        movable[faces[bad].ravel()] = True
+        for _ in range(POLISH_RINGS):  # grow the patch so the slack has somewhere to go
+            movable[faces[movable[faces].any(axis=1)].ravel()] = True
+        x = _jacobi(x, edges, rest, movable, collider, mirror, POLISH_ITERATIONS)
     return push_out(x, collider)
