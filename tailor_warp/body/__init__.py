@@ -8,6 +8,10 @@ Joint names are Anny's bone labels made USD-safe (``upperarm01.L`` -> ``upperarm
 names are used in ``Body.skeleton`` and in the USD Skeleton. Skin weights keep every influence
 Anny defines (up to 9 per vertex), strongest first, rows summing to 1.
 
+The mesh (13 718 vertices, 27 420 triangles, the same for every body) is Anny's "anny"
+topology: one closed skin surface plus two closed eyeballs and a closed tongue as separate
+components (all watertight).
+
 Human inputs (``BodySpec.age_years``, ``BodySpec.height_cm``) and the defaults of unset
 phenotypes are documented in ``tailor_warp.body.human``; landmarks in
 ``tailor_warp.body.landmarks``; measurements in ``tailor_warp.body.measurements``.
