@@ -62,7 +62,9 @@ class BodySpec:
     """A body: Anny phenotypes in [0, 1], local changes in [-1, 1], and optional human inputs.
 
     ``age_years`` and ``height_cm``, when given, override the ``age`` and ``height`` phenotypes
-    (the body stage maps them; see ``tailor_warp.body``). Unset phenotypes keep Anny's average.
+    (the body stage maps them; see ``tailor_warp.body.human``). Unset phenotypes take the body stage's
+    defaults: a 30-year-old, with height, weight, muscle and proportions at the means Anny calibrates
+    for that age and gender.
     """
 
     phenotypes: dict[str, float] = field(default_factory=dict)

@@ -51,3 +51,10 @@ def test_folder_under_a_file_is_output_path_error(tmp_path):
     with pytest.raises(OutputPathError, match="cannot be created"):
         write_text_atomic(blocker / "out" / "x.txt", "y")
     assert blocker.read_text() == ""
+
+
+def test_outputs_get_the_usual_file_mode_not_mkstemps_private_one(tmp_path):
+    target = write_text_atomic(tmp_path / "avatar.usda", "#usda 1.0\n")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask
