@@ -10,7 +10,7 @@ import torch
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit import FitSettings, blocking_cylinders, fit_garment, normalization, resolve_targets
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, _arc_position
-from tailor_warp.fit.report import flipped_faces, inside_cylinders, mirror_error_mm, triangle_min_angle_deg
+from tailor_warp.fit.report import edge_face_pairs, flipped_faces, folded_faces, inside_cylinders, mirror_error_mm, triangle_min_angle_deg
 from tailor_warp.kernels import body_mesh
 from tailor_warp.spec import GarmentSpec
 from tailor_warp.types import Garment
@@ -168,9 +168,16 @@ def test_triangle_quality_figures():
     v = np.array([[0.0, 0, 0], [1, 0, 0], [0.5, np.sqrt(3) / 2, 0], [0, 1, 0]])
     assert triangle_min_angle_deg(v, np.array([[0, 1, 2]])) == pytest.approx(60.0)
     assert triangle_min_angle_deg(v, np.array([[0, 1, 3]])) == pytest.approx(45.0)
-    flipped = v.copy()
-    flipped[2, 1] = -flipped[2, 1]
-    assert flipped_faces(v, flipped, np.array([[0, 1, 2], [0, 1, 3]])) == 1
+    # two faces sharing edge 0-1 of a flat strip; pushing vertex 2 across the edge folds face 0
+    # over face 1 (both then count as folded); a template that came folded is not the fit's doing
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0.5, 1, 0], [0.5, -1, 0]])
+    faces = np.array([[0, 1, 2], [1, 0, 3]])
+    folded = v.copy()
+    folded[2, 1] = -0.5
+    assert folded_faces(v, faces).tolist() == [False, False]
+    assert folded_faces(folded, faces).tolist() == [True, True]
+    assert flipped_faces(v, folded, faces) == 2 and flipped_faces(folded, v, faces) == 0
+    assert edge_face_pairs(faces).tolist() == [[0, 1]]
 
 
 def test_mirror_error_is_zero_for_mirrored_points_and_the_offset_otherwise():

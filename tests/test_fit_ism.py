@@ -161,3 +161,26 @@ def test_missing_model_directory_raises(tmp_path):
     from tailor_warp.errors import InputFileError
     with pytest.raises(InputFileError, match="model_index.json"):
         ISMGuidance.from_pretrained(tmp_path, "a dress")
+
+
+def test_ism_gradient_reaches_the_jacobians_and_the_fit_loop_runs(tiny_ism):
+    from tailor_warp.body import build_body
+    from tailor_warp.fit import FitSettings, fit_garment, normalization
+    from tailor_warp.kernels import jacobians_from_vertices, poisson_system, vertices_from_jacobians
+    from tailor_warp.spec import GarmentSpec
+    from test_fit import skirt
+
+    body = build_body()
+    garment = skirt(body)
+    center, scale = normalization(garment.vertices)
+    normalized = (garment.vertices - center) / scale
+    system = poisson_system(normalized, garment.faces)
+    jac = jacobians_from_vertices(system, torch.as_tensor(normalized, dtype=torch.float32)).detach().requires_grad_(True)
+    faces = torch.as_tensor(garment.faces, dtype=torch.int64)
+    tiny_ism.loss(vertices_from_jacobians(system, jac), faces, iteration=0, iterations=3).backward()
+    assert torch.isfinite(jac.grad).all() and jac.grad.abs().sum() > 0
+
+    spec = GarmentSpec(category="lower", template="tube")
+    fitted, report = fit_garment(garment, body, spec, guidance=tiny_ism, settings=FitSettings(iterations=3, samples=2000))
+    assert report.guidance == "ISMGuidance" and report.iterations == 3
+    assert np.isfinite(fitted.vertices).all() and not np.array_equal(fitted.vertices, garment.vertices)

@@ -27,7 +27,7 @@ from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit.cylinders import blocking_cylinders
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, target_errors
 from tailor_warp.fit.report import (
-    PENETRATION_TOLERANCE, FitReport, TargetResult, area_samples, flipped_faces, inside_cylinders,
+    PENETRATION_TOLERANCE, FitReport, TargetResult, area_samples, flipped_faces, folded_faces, inside_cylinders,
     mirror_error_mm, triangle_min_angle_deg,
 )
 from tailor_warp.fit.settings import MEASURE_WEIGHT, FitSettings
@@ -165,6 +165,8 @@ def _report(garment: Garment, fitted: Garment, body_m, blockers, targets, before
         min_angle_before_deg=triangle_min_angle_deg(garment.vertices, garment.faces),
         min_angle_after_deg=triangle_min_angle_deg(fitted.vertices, fitted.faces),
         flipped_faces=flipped_faces(garment.vertices, fitted.vertices, garment.faces),
+        folded_faces_before=int(folded_faces(garment.vertices, garment.faces).sum()),
+        folded_faces_after=int(folded_faces(fitted.vertices, fitted.faces).sum()),
         targets=[TargetResult(t.kind, t.source, t.value, before[t.kind], after[t.kind],
                               abs(float(errors[t.kind])) * 100.0) for t in targets],
         final_losses=losses,

@@ -3,7 +3,8 @@
 Penetration and blocking are counted on fresh surface samples in meters (signed distance from the
 body's BVH, blocking by the cylinder test in numpy); symmetry as the mean distance (mm) from each
 sample's mirror image to its nearest sample (scipy's KD-tree); triangle quality from the corner
-angles; a face counts as flipped when its normal turned more than 90 degrees from the template's.
+angles; a face counts as flipped when the fit folded it over an edge neighbour (normals opposed)
+where the template was not folded.
 """
 
 from __future__ import annotations
@@ -49,7 +50,9 @@ class FitReport:
     symmetry_error_mm: float | None  # None when the spec does not ask for symmetric geometry
     min_angle_before_deg: float
     min_angle_after_deg: float
-    flipped_faces: int
+    flipped_faces: int  # folded over a neighbour by the fit
+    folded_faces_before: int
+    folded_faces_after: int
     targets: list[TargetResult] = field(default_factory=list)
     final_losses: dict[str, float] = field(default_factory=dict)
 
@@ -75,9 +78,33 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
 
 
+def edge_face_pairs(faces: np.ndarray) -> np.ndarray:
+    """(P, 2): pairs of faces sharing an edge (every pair at a non-manifold edge)."""
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    face = np.repeat(np.arange(len(faces)), 3)
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    edges, face = edges[order], face[order]
+    same = (edges[1:] == edges[:-1]).all(1)
+    return np.stack([face[:-1][same], face[1:][same]], axis=1)
+
+
+def folded_faces(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Boolean (F,): the face's normal opposes an edge neighbour's (the surface folds over there)."""
+    n = face_normals(vertices, faces)
+    pairs = edge_face_pairs(faces)
+    opposed = pairs[(n[pairs[:, 0]] * n[pairs[:, 1]]).sum(1) < 0]
+    folded = np.zeros(len(faces), dtype=bool)
+    folded[opposed.ravel()] = True
+    return folded
+
+
 def flipped_faces(before: np.ndarray, after: np.ndarray, faces: np.ndarray) -> int:
-    """Faces whose normal turned by more than 90 degrees during the fit."""
-    return int(((face_normals(before, faces) * face_normals(after, faces)).sum(1) < 0).sum())
+    """Faces the fit flipped over a neighbour: folded after the fit and not before.
+
+    Counting normals that turned is not enough: the fit also unfolds creases the template came
+    with (turning those faces by more than 90 degrees, rightly).
+    """
+    return int((folded_faces(after, faces) & ~folded_faces(before, faces)).sum())
 
 
 def inside_cylinders(points: np.ndarray, ends: np.ndarray, directions: np.ndarray, radii: np.ndarray) -> np.ndarray:

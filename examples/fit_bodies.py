@@ -1,0 +1,84 @@
+"""Templates fitted to five body shapes (Tailor's "same template, different bodies").
+
+Each template is built for each body (graded by its measurements), then fitted with the same fit
+words, which resolve against each body's own landmarks: a knee-length hem sits at each body's
+knee. ``--templates all`` runs every built-in template with a spec suited to it (``FITS``), the
+acceptance table. Success looks like: every row fits, with penetration at most 0.1 % of samples,
+targets within 1.5 cm, no angle under 15 degrees and no flipped faces.
+
+Run:
+
+    python examples/fit_bodies.py [--templates dress_aline_maxi] [--fit '{"length": "midi"}'] [--iterations 600]
+    python examples/fit_bodies.py --templates all --iterations 300
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+BODIES = {
+    "average": {},
+    "tall slim": {"height": 0.85, "weight": 0.25},
+    "short heavy": {"height": 0.25, "weight": 0.85},
+    "muscular male": {"gender": 0.0, "muscle": 0.9},
+    "older female": {"gender": 1.0, "age": 0.9, "weight": 0.6},
+}
+
+
+# a spec per built-in template for the table: hem and sleeve words where the template has them
+FITS = {
+    "tshirt": {"length": "hip", "sleeve": "elbow"},
+    "longsleeve": {"length": "hip", "sleeve": "three-quarter"},
+    "tanktop": {"length": "hip", "ease": "fitted"},
+    "hoodie": {"length": "thigh", "sleeve": "long"},
+    "trousers": {"length": "ankle"},
+    "shorts": {"length": "above-knee"},
+    "skirt_pencil": {"length": "knee"},
+    "skirt_aline": {"length": "midi", "flare": "a-line"},
+    "skirt_circle": {"length": "mini"},
+    "dress_sheath": {"length": "knee"},
+    "dress_aline_maxi": {"length": "midi", "ease": "regular"},
+    "jumpsuit": {"length": "ankle", "sleeve": "short"},
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--templates", default="dress_aline_maxi", help="comma-separated names, or 'all'")
+    parser.add_argument("--fit", help="GarmentSpec.fit as JSON (default: FITS[template])")
+    parser.add_argument("--iterations", type=int, default=600)
+    parser.add_argument("--samples", type=int, default=5000)
+    parser.add_argument("--json", help="also write the reports to this file")
+    args = parser.parse_args()
+
+    import torch
+
+    from tailor_warp.body import build_body
+    from tailor_warp.fit import FitSettings, fit_garment
+    from tailor_warp.garments import build_garment
+    from tailor_warp.spec import BodySpec, GarmentSpec
+
+    torch.set_num_threads(1)
+    templates = list(FITS) if args.templates == "all" else args.templates.split(",")
+    bodies = {name: build_body(BodySpec(phenotypes=p)) for name, p in BODIES.items()}
+    rows = []
+    print(f"{'template':<17} {'body':<14} {'height m':>8} {'pen >2mm %':>10} {'min angle':>9} {'flipped':>7} {'s':>6}  "
+          "targets (error cm)")
+    for template in templates:
+        fit = json.loads(args.fit) if args.fit else FITS.get(template, {})
+        for name, body in bodies.items():
+            garment = build_garment(template, body)
+            spec = GarmentSpec(category=garment.category, template=template, fit=dict(fit))
+            _, report = fit_garment(garment, body, spec, settings=FitSettings(iterations=args.iterations, samples=args.samples))
+            targets = ", ".join(f"{t.kind} {t.error_cm:.2f}" for t in report.targets)
+            print(f"{template:<17} {name:<14} {body.measurements['height']:>8.3f} {100 * report.penetration_share:>10.3f} "
+                  f"{report.min_angle_after_deg:>9.1f} {report.flipped_faces:>7} {report.seconds:>6.0f}  {targets}", flush=True)
+            rows.append({"body": name, "phenotypes": BODIES[name], **report.to_dict()})
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
