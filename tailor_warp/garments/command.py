@@ -90,8 +90,9 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _import(args: argparse.Namespace) -> int:
-    from tailor_warp.garments.importer import import_garment
+    from tailor_warp.garments.importer import import_garment, read_mesh, repaired
 
+    repaired(read_mesh(args.file), args.name)  # an unusable file fails before the body is built
     if args.avatar:
         from tailor_warp.body import read_body
 

@@ -1,0 +1,296 @@
+"""Garment templates: meshing, the built garments' acceptance checks, posing, retargeting, USD.
+
+Every built-in template is checked on the average body; the tshirt and trousers also on four
+contrasting bodies (the full 12 x 5 matrix is ``test_every_template_on_every_body``, marked slow:
+about 5 s per garment on one CPU core). Checks use independent code: numpy edge counting for
+manifoldness, trimesh surface samples and the Warp winding-number distance for penetration,
+libigl point-to-mesh distances for posing.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tailor_warp.errors import InvalidParameterError
+from tailor_warp.garments.mesher import triangle_angles, triangulate_outline
+from tailor_warp.spec import BodySpec
+
+TARGET = 0.01
+BODY_SPECS = {
+    "average": BodySpec(),
+    "tall_man": BodySpec(phenotypes={"gender": 0.0, "height": 0.85, "muscle": 0.7}),
+    "heavy_woman": BodySpec(phenotypes={"gender": 1.0, "weight": 0.9}),
+    "child": BodySpec(age_years=8),
+    "slim_woman": BodySpec(phenotypes={"gender": 1.0, "weight": 0.1, "height": 0.3}),
+}
+TEMPLATES = ["tshirt", "longsleeve", "tanktop", "hoodie", "trousers", "shorts", "skirt_pencil", "skirt_aline",
+             "skirt_circle", "dress_sheath", "dress_aline_maxi", "jumpsuit"]
+LABELS = {
+    "tshirt": {"neck", "hem", "cuff_left", "cuff_right"}, "longsleeve": {"neck", "hem", "cuff_left", "cuff_right"},
+    "hoodie": {"neck", "hem", "cuff_left", "cuff_right"}, "tanktop": {"neck", "hem", "armhole"},
+    "dress_sheath": {"neck", "hem", "armhole"}, "dress_aline_maxi": {"neck", "hem", "armhole"},
+    "trousers": {"waist", "hem_left", "hem_right"}, "shorts": {"waist", "hem_left", "hem_right"},
+    "skirt_pencil": {"waist", "hem"}, "skirt_aline": {"waist", "hem"}, "skirt_circle": {"waist", "hem"},
+    "jumpsuit": {"neck", "cuff_left", "cuff_right", "hem_left", "hem_right"},
+}
+
+
+@pytest.fixture(scope="module")
+def bodies():
+    from tailor_warp.body import build_body
+
+    return {name: build_body(spec) for name, spec in BODY_SPECS.items()}
+
+
+@pytest.fixture(scope="module")
+def built(bodies):
+    """Garments built once per (template, body) and shared by the tests below."""
+    from tailor_warp.garments import build_garment
+
+    cache = {}
+
+    def get(template: str, body: str = "average"):
+        if (template, body) not in cache:
+            cache[(template, body)] = build_garment(template, bodies[body])
+        return cache[(template, body)]
+
+    return get
+
+
+# ----------------------------------------------------------------------------- 2D mesher
+
+def _shoelace(p: np.ndarray) -> float:
+    return 0.5 * float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+
+
+@pytest.mark.parametrize("shape", ["disc", "concave"])
+def test_mesher_fills_the_outline_with_well_shaped_triangles(shape):
+    h = 0.01
+    if shape == "disc":
+        t = np.linspace(0, 2 * np.pi, int(2 * np.pi * 0.2 / h), endpoint=False)
+        outline = np.stack([0.2 * np.cos(t), 0.2 * np.sin(t)], axis=1)
+    else:  # an L: a reflex corner the Delaunay triangulation must not cut across
+        corners = np.array([[0, 0], [0.3, 0], [0.3, 0.1], [0.1, 0.1], [0.1, 0.3], [0, 0.3]], dtype=float)
+        outline = np.concatenate([np.linspace(a, b, int(round(np.linalg.norm(b - a) / h)), endpoint=False)
+                                  for a, b in zip(corners, np.roll(corners, -1, axis=0))])
+    points, faces = triangulate_outline(outline, h)
+    np.testing.assert_array_equal(points[: len(outline)], outline)  # the outline is kept, in order
+    p = points[faces]
+    signed = 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
+    assert (signed > 0).all()
+    assert signed.sum() == pytest.approx(_shoelace(outline), rel=1e-9)  # covered exactly once
+    assert triangle_angles(points, faces).min() >= 25.0
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    lengths = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
+    assert np.mean(np.abs(lengths / h - 1) <= 0.35) >= 0.95
+
+
+def test_pattern_rejects_open_or_clockwise_outlines():
+    from tailor_warp.garments.pattern import Panel, Placement, line
+
+    with pytest.raises(InvalidParameterError, match="closed outline"):
+        Panel("p", [line("a", (0, 0), (1, 0)), line("b", (1, 0), (1, 1)), line("c", (1, 1.5), (0, 0))], Placement("torso"))
+    with pytest.raises(InvalidParameterError, match="clockwise"):
+        Panel("p", [line("a", (0, 0), (0, 1)), line("b", (0, 1), (1, 0)), line("c", (1, 0), (0, 0))], Placement("torso"))
+
+
+# ----------------------------------------------------------------------------- acceptance checks
+
+def check_garment(garment, body, template: str) -> None:
+    import trimesh
+
+    from tailor_warp.kernels import body_mesh, signed_distance
+
+    v, f = garment.vertices, garment.faces
+    # manifold: every undirected edge in at most two faces, every directed edge at most once
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    _, directed_count = np.unique(directed, axis=0, return_counts=True)
+    assert directed_count.max() == 1, "faces are not consistently oriented"
+    undirected, count = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
+    assert count.max() <= 2
+    # every open edge lies on a labelled loop, and the labels are the template's
+    open_edges = {tuple(e) for e in undirected[count == 1].tolist()}
+    on_loops = set()
+    for loops in garment.boundaries.values():
+        for loop in loops:
+            on_loops |= {tuple(sorted(e)) for e in zip(loop.tolist(), np.roll(loop, -1).tolist())}
+    assert on_loops == open_edges
+    assert set(garment.boundaries) == LABELS[template]
+    # triangle quality at the target edge length
+    assert triangle_angles(v, f).min() >= 20.0
+    lengths = np.linalg.norm(v[undirected[:, 0]] - v[undirected[:, 1]], axis=1)
+    assert np.mean(np.abs(lengths / TARGET - 1) <= 0.35) >= 0.95
+    # UV islands: inside the unit square, not flipped, bounding boxes apart
+    uv = garment.uv.astype(np.float64)
+    assert uv.min() >= 0.0 and uv.max() <= 1.0
+    t = uv[garment.uv_faces]
+    signed = (t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1]) - (t[:, 1, 1] - t[:, 0, 1]) * (t[:, 2, 0] - t[:, 0, 0])
+    assert (signed > 0).all()
+    boxes = []
+    for p in range(len(garment.panels)):
+        corners = garment.uv_faces[garment.panel_of_face == p].ravel()
+        boxes.append((uv[corners].min(axis=0), uv[corners].max(axis=0)))
+    for i in range(len(boxes)):
+        for j in range(i + 1, len(boxes)):
+            apart = (boxes[i][1] < boxes[j][0]).any() or (boxes[j][1] < boxes[i][0]).any()
+            assert apart, f"UV islands {garment.panels[i]} and {garment.panels[j]} overlap"
+    # no penetration: 20k samples on the surface, winding-number signed distance
+    samples, _ = trimesh.sample.sample_surface(trimesh.Trimesh(v, f, process=False), 20_000, seed=0)
+    depth = signed_distance(samples, body_mesh(body.vertices, body.faces, sign="winding"))
+    assert depth.min() >= -0.002, f"{(depth < -0.002).sum()} samples more than 2 mm inside the body"
+    # mirror symmetry
+    m = garment.mirror
+    assert (m >= 0).all() and (m[m] == np.arange(len(m))).all()
+    assert np.abs(v[m] * [-1.0, 1.0, 1.0] - v).max() <= 0.003
+    # skin weights
+    assert np.allclose(garment.skin_weights.sum(axis=1), 1.0, atol=1e-5)
+    assert garment.skin_joints.min() >= 0 and garment.skin_joints.max() < len(body.skeleton.joint_names)
+
+
+@pytest.mark.parametrize("template", TEMPLATES)
+def test_every_template_on_the_average_body(template, built, bodies):
+    check_garment(built(template), bodies["average"], template)
+
+
+@pytest.mark.parametrize("body", ["tall_man", "heavy_woman", "child", "slim_woman"])
+@pytest.mark.parametrize("template", ["tshirt", "trousers"])
+def test_representative_templates_on_contrasting_bodies(template, body, built, bodies):
+    check_garment(built(template, body), bodies[body], template)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("body", ["tall_man", "heavy_woman", "child", "slim_woman"])
+@pytest.mark.parametrize("template", TEMPLATES)
+def test_every_template_on_every_body(template, body, built, bodies):
+    check_garment(built(template, body), bodies[body], template)
+
+
+# ----------------------------------------------------------------------------- design parameters
+
+def _loop_height(garment, label: str) -> float:
+    return float(np.mean([garment.vertices[loop, 1].mean() for loop in garment.boundaries[label]]))
+
+
+def test_design_parameters_move_hems_and_cuffs_to_body_landmarks(bodies):
+    from tailor_warp.garments import build_garment
+
+    body = bodies["average"]
+    skirt = build_garment("skirt_aline", body, {"length": "knee"})
+    assert abs(_loop_height(skirt, "hem") - body.measurements["knee_height"]) < 0.06
+    shirt = build_garment("tshirt", body, {"sleeve": "elbow"})
+    cuff = shirt.vertices[shirt.boundaries["cuff_left"][0]].mean(axis=0)
+    assert np.linalg.norm(cuff - body.landmarks["elbow_left"]) < 0.07
+
+
+def test_bad_design_parameters_and_names_are_rejected(bodies):
+    from tailor_warp.garments import build_garment
+
+    with pytest.raises(InvalidParameterError, match="did you mean 'ease'"):
+        build_garment("tshirt", bodies["average"], {"eas": 0.1})
+    with pytest.raises(InvalidParameterError, match="out of range"):
+        build_garment("tshirt", bodies["average"], {"ease": 5.0})
+    with pytest.raises(InvalidParameterError, match="sleeve length"):
+        build_garment("tshirt", bodies["average"], {"sleeve": "very long"})
+    with pytest.raises(InvalidParameterError, match="did you mean 'tshirt'"):
+        build_garment("tshrt", bodies["average"])
+
+
+# ----------------------------------------------------------------------------- posing, retargeting
+
+def _surface_distance(points, vertices, faces) -> np.ndarray:
+    import igl
+
+    d2, _, _ = igl.point_mesh_squared_distance(np.asarray(points, dtype=np.float64), np.asarray(vertices, dtype=np.float64), faces)
+    return np.sqrt(d2)
+
+
+@pytest.mark.parametrize("template", ["tshirt", "trousers"])
+def test_garment_follows_the_body_through_its_skin_weights(template, built, bodies):
+    from tailor_warp.body import arms_down_pose, pose_body, pose_skeleton, skin_points
+
+    body = bodies["average"]
+    garment = built(template)
+    rotations = arms_down_pose(body, 1.0)
+    bend = np.radians(35.0)  # and a knee bent forward
+    knee = body.skeleton.joint_names.index("lowerleg01_L")
+    frame = body.skeleton.rest_world[knee, :3, :3]
+    about_x = np.array([[1, 0, 0], [0, np.cos(bend), -np.sin(bend)], [0, np.sin(bend), np.cos(bend)]])
+    rotations[knee] = frame.T @ about_x @ frame
+    posed_world = pose_skeleton(body.skeleton, rotations)
+    posed_garment = skin_points(garment.vertices, garment.skin_joints, garment.skin_weights, body.skeleton, posed_world)
+    posed_body = pose_body(body, rotations)
+    assert np.abs(posed_body - body.vertices).max() > 0.1  # the pose really moves the body
+    assert _surface_distance(posed_garment, posed_body, body.faces).max() <= 0.05
+
+
+def test_retarget_moves_a_garment_onto_another_body(built, bodies):
+    from tailor_warp.garments import retarget_garment
+    from tailor_warp.kernels import body_mesh, signed_distance
+
+    source, target = bodies["average"], bodies["heavy_woman"]
+    moved = retarget_garment(built("tshirt"), source, target)
+    assert signed_distance(moved.vertices, body_mesh(target.vertices, target.faces, sign="winding")).min() >= -0.002
+    direct = built("tshirt", "heavy_woman")
+    # roughly aligned with the shirt built for that body: hem and cuffs at the same places
+    assert abs(_loop_height(moved, "hem") - _loop_height(direct, "hem")) < 0.05
+    for cuff in ("cuff_left", "cuff_right"):
+        a = moved.vertices[moved.boundaries[cuff][0]].mean(axis=0)
+        b = direct.vertices[direct.boundaries[cuff][0]].mean(axis=0)
+        assert np.linalg.norm(a - b) < 0.06
+    assert np.percentile(_surface_distance(moved.vertices, target.vertices, target.faces), 95) < 0.08
+
+
+# ----------------------------------------------------------------------------- USD layers and CLI
+
+def test_garment_layer_validates_and_reads_back(built, bodies, tmp_path):
+    from pxr import Sdf
+
+    from tailor_warp.body import write_avatar
+    from tailor_warp.garments import read_garments, write_garment_layer
+    from tailor_warp.usd import validation_errors
+
+    avatar = write_avatar(tmp_path, bodies["average"])
+    shirt, trousers = built("tshirt"), built("trousers")
+    layers = [write_garment_layer(avatar, g, fabric={"density": 0.15}) for g in (shirt, trousers)]
+    for layer in layers:
+        assert validation_errors(layer) == []
+    assert validation_errors(avatar) == []
+    assert list(Sdf.Layer.FindOrOpen(str(avatar)).subLayerPaths)[-2:] == ["./garments/tshirt.usda", "./garments/trousers.usda"]
+    back = {g.name: g for g in read_garments(avatar)}
+    assert set(back) == {"tshirt", "trousers"}
+    for original in (shirt, trousers):
+        g = back[original.name]
+        np.testing.assert_allclose(g.vertices, original.vertices, atol=1e-6)
+        np.testing.assert_array_equal(g.faces, original.faces)
+        np.testing.assert_array_equal(g.uv_faces, original.uv_faces)
+        np.testing.assert_allclose(g.uv, original.uv)
+        np.testing.assert_array_equal(g.mirror, original.mirror)
+        np.testing.assert_array_equal(g.skin_joints, original.skin_joints)
+        np.testing.assert_allclose(g.skin_weights, original.skin_weights)
+        assert g.panels == original.panels and g.design == original.design and g.category == original.category
+        assert {k: [x.tolist() for x in v] for k, v in g.boundaries.items()} == {k: [x.tolist() for x in v] for k, v in original.boundaries.items()}
+
+
+def _tailor(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_cli_lists_and_builds_templates(bodies, tmp_path):
+    from tailor_warp.body import write_avatar
+    from tailor_warp.usd import validation_errors
+
+    listed = _tailor("templates", "list", "--json")
+    assert listed.returncode == 0
+    names = [t["name"] for t in json.loads(listed.stdout)]
+    assert set(TEMPLATES) <= set(names)
+    avatar = write_avatar(tmp_path, bodies["child"])
+    result = _tailor("templates", "build", "skirt_pencil", "--avatar", str(avatar), "--param", "length=knee")
+    assert result.returncode == 0, result.stderr
+    assert validation_errors(tmp_path / "garments" / "skirt_pencil.usda") == []
+    bad = _tailor("templates", "build", "skirt_pencil", "--avatar", str(avatar), "--param", "flare=nan")
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1
