@@ -3,9 +3,10 @@
 Each case asks for something the two losses must hold back:
 
 - ``longsleeve`` sleeves 12 cm longer: the cuffs would slide over the hands (wrist cylinders).
-- ``skirt_pencil`` to the floor: the Poisson solve keeps the garment's centroid, so lengthening
-  the hem pushes the waistband up the torso (the waist cylinder), and the narrow skirt wraps
-  the legs more tightly (collisions).
+- ``skirt_pencil`` to the floor: with the translation pinned as in the paper (the Poisson solve
+  keeps the centroid), lengthening the hem pushes the waistband up the torso, into the waist
+  cylinder; the ``pinned`` variants show it. With the free translation (our default) the skirt
+  moves down instead.
 - ``trousers`` with the hem on the floor: the legs would cover the feet (ankle cylinders).
 - ``tshirt`` skin-tight: ease pulls the fabric onto the skin, L_coll keeps it outside.
 
@@ -32,6 +33,8 @@ CASES = [
     ("tshirt", {"ease": "skin-tight"}),
 ]
 VARIANTS = {"all losses": {}, "no L_coll": {"lambda_coll": 0.0}, "no L_blk": {"lambda_blk": 0.0}}
+# the paper's setting, translation pinned by the centroid: where L_blk holds the skirt's waist
+PINNED = {"pinned": {"free_translation": False}, "pinned no L_blk": {"free_translation": False, "lambda_blk": 0.0}}
 
 
 def main() -> None:
@@ -51,15 +54,16 @@ def main() -> None:
     torch.set_num_threads(1)
     body = build_body()
     rows = []
-    print(f"{'template':<13} {'variant':<11} {'pen >2mm %':>10} {'max mm':>7} {'blocked %':>9}  targets (error cm)")
+    print(f"{'template':<13} {'variant':<15} {'pen >2mm %':>10} {'max mm':>7} {'blocked %':>9}  targets (error cm)")
     for template, fit in CASES:
         garment = build_garment(template, body)
         spec = GarmentSpec(category=garment.category, template=template, fit=fit)
-        for variant, change in VARIANTS.items():
+        variants = VARIANTS | (PINNED if template == "skirt_pencil" else {})
+        for variant, change in variants.items():
             settings = dataclasses.replace(FitSettings(iterations=args.iterations, samples=args.samples), **change)
             _, report = fit_garment(garment, body, spec, settings=settings)
             targets = ", ".join(f"{t.kind} {t.error_cm:.2f}" for t in report.targets)
-            print(f"{template:<13} {variant:<11} {100 * report.penetration_share:>10.3f} {report.penetration_max_mm:>7.1f} "
+            print(f"{template:<13} {variant:<15} {100 * report.penetration_share:>10.3f} {report.penetration_max_mm:>7.1f} "
                   f"{100 * report.blocked_share:>9.3f}  {targets}", flush=True)
             rows.append({"template": template, "fit": fit, "variant": variant, **report.to_dict()})
     if args.json:

@@ -17,14 +17,13 @@ from __future__ import annotations
 import argparse
 import json
 
-BODIES = {
+BODIES = {  # BodySpec fields
     "average": {},
-    "tall slim": {"height": 0.85, "weight": 0.25},
-    "short heavy": {"height": 0.25, "weight": 0.85},
-    "muscular male": {"gender": 0.0, "muscle": 0.9},
-    "older female": {"gender": 1.0, "age": 0.9, "weight": 0.6},
+    "tall slim": {"height_cm": 188.0, "phenotypes": {"weight": 0.25}},
+    "short heavy": {"height_cm": 155.0, "phenotypes": {"weight": 0.85}},
+    "muscular male": {"phenotypes": {"gender": 0.0, "muscle": 0.9}},
+    "older female": {"age_years": 70.0, "phenotypes": {"gender": 1.0, "weight": 0.6}},
 }
-
 
 # a spec per built-in template for the table: hem and sleeve words where the template has them
 FITS = {
@@ -61,7 +60,7 @@ def main() -> None:
 
     torch.set_num_threads(1)
     templates = list(FITS) if args.templates == "all" else args.templates.split(",")
-    bodies = {name: build_body(BodySpec(phenotypes=p)) for name, p in BODIES.items()}
+    bodies = {name: build_body(BodySpec(**fields)) for name, fields in BODIES.items()}
     rows = []
     print(f"{'template':<17} {'body':<14} {'height m':>8} {'pen >2mm %':>10} {'min angle':>9} {'flipped':>7} {'s':>6}  "
           "targets (error cm)")
@@ -74,7 +73,7 @@ def main() -> None:
             targets = ", ".join(f"{t.kind} {t.error_cm:.2f}" for t in report.targets)
             print(f"{template:<17} {name:<14} {body.measurements['height']:>8.3f} {100 * report.penetration_share:>10.3f} "
                   f"{report.min_angle_after_deg:>9.1f} {report.flipped_faces:>7} {report.seconds:>6.0f}  {targets}", flush=True)
-            rows.append({"body": name, "phenotypes": BODIES[name], **report.to_dict()})
+            rows.append({"body": name, "body_spec": BODIES[name], **report.to_dict()})
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)

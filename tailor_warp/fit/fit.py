@@ -5,8 +5,9 @@ Adam over the per-face Jacobians J of the garment minimizes
     L = lambda_g L_guidance + lambda_coll L_coll + lambda_blk L_blk + lambda_sym L_sym
         + lambda_lap L_lap + lambda_nc L_nc
 
-with vertices recovered from J by the template's prefactored Poisson system each iteration, so the
-topology and the UVs come out exactly as they went in: only positions change. As in the paper,
+with vertices recovered from J by the template's prefactored Poisson system each iteration (plus one
+optimized translation of the whole garment, see ``FitSettings.free_translation``), so the topology
+and the UVs come out exactly as they went in: only positions change. As in the paper,
 everything happens in a frame where the garment spans [-1, 1] (the body gets the same transform),
 which is what the paper's loss weights and eps = 0.005 are tuned for. The frame keeps x = 0 fixed,
 so the symmetry plane stays the mirror plane of L_sym.
@@ -106,13 +107,16 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     faces = torch.as_tensor(garment.faces, dtype=torch.int64, device=device)
     jacobians = jacobians_from_vertices(system, torch.as_tensor(normalized, dtype=torch.float32, device=device))
     jacobians = jacobians.detach().requires_grad_(True)
-    optimizer = torch.optim.Adam([jacobians], lr=settings.lr)
+    # The Poisson solve keeps the garment's centroid, so without a free translation a longer hem
+    # would have to push the waistband up by half the change (and a skirt's waist into L_blk).
+    translation = torch.zeros(3, dtype=torch.float32, device=device, requires_grad=settings.free_translation)
+    optimizer = torch.optim.Adam([jacobians, translation] if settings.free_translation else [jacobians], lr=settings.lr)
     symmetric = garment_spec.symmetric_geometry
 
     terms: dict[str, torch.Tensor] = {}
     with _progress(progress, settings.iterations, garment.name) as advance:
         for it in range(settings.iterations):
-            v = vertices_from_jacobians(system, jacobians)
+            v = vertices_from_jacobians(system, jacobians) + translation
             points, _, _ = sample_surface(v, faces, settings.samples, seed=settings.seed * 1_000_003 + it)
             terms = {
                 "guidance": weight * guide.loss(v, faces, it, settings.iterations),
@@ -132,7 +136,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
             optimizer.step()
             advance()
         with torch.no_grad():
-            fitted_n = vertices_from_jacobians(system, jacobians).double().cpu().numpy()
+            fitted_n = (vertices_from_jacobians(system, jacobians) + translation).double().cpu().numpy()
 
     fitted = fitted_n * scale + center
     result = dataclasses.replace(garment, vertices=fitted)

@@ -76,8 +76,8 @@ class GarmentMeasures:
     def hem_perimeter(self, v: torch.Tensor) -> torch.Tensor:
         return sum((v[loop] - v[loop.roll(-1)]).norm(dim=1).sum() for loop in self.hem_loops)
 
-    def measure(self, v: torch.Tensor, seed: int = 0) -> dict[str, torch.Tensor]:
-        """Every measurement this garment has, from vertices ``v`` (V, 3) in meters."""
+    def measure(self, v: torch.Tensor, seed: int = 0, kinds: set[str] | None = None) -> dict[str, torch.Tensor]:
+        """The measurements this garment has (of ``kinds``, default all), from vertices ``v`` (V, 3) in meters."""
         out: dict[str, torch.Tensor] = {}
         if self.hem_vertices is not None:
             out["hem_height"] = v[self.hem_vertices, 1].mean() - self.floor
@@ -88,7 +88,7 @@ class GarmentMeasures:
             y = v[self.neck_front, 1]
             softmin = -NECK_SOFTMIN * torch.logsumexp(-y / NECK_SOFTMIN, dim=0)
             out["neckline_depth"] = float(self.neck_base[1]) - softmin
-        ease = self.ease(v, seed)
+        ease = self.ease(v, seed) if kinds is None or "ease" in kinds else None
         if ease is not None:
             out["ease"] = ease
         return out
@@ -143,5 +143,6 @@ class MeasureGuidance:
         if not self.targets:
             return vertices.new_zeros(())
         v = vertices * self.scale + self.center.to(vertices)
-        errors = target_errors(self.measures.measure(v, seed=iteration), self.targets, self.measures.hem_perimeter0)
+        measured = self.measures.measure(v, seed=iteration, kinds={t.kind for t in self.targets})
+        errors = target_errors(measured, self.targets, self.measures.hem_perimeter0)
         return sum((e / self.scale) ** 2 for e in errors.values())

@@ -25,6 +25,9 @@ class FitSettings:
     600 iterations (min angle 24 -> 5 degrees, 7 flipped faces). Our templates are built
     mirror-symmetric, so their vertex set is its own mirror image and the vertex Chamfer is an
     exact, noise-free zero at symmetry.
+    ``free_translation`` adds one translation of the whole garment to the optimized variables:
+    the Jacobians fix the shape only up to translation, and the Poisson solve pins it by keeping
+    the centroid, so lengthening a skirt by 20 cm would otherwise lift its waist by about 10.
     ``lambda_guidance`` scales the guidance loss; None means 1 for ISM (Eq. 1 has no weight) and
     ``MEASURE_WEIGHT`` for measurement targets.
     """
@@ -41,5 +44,6 @@ class FitSettings:
     lambda_guidance: float | None = None
     laplacian: str = "uniform"
     symmetry: str = "vertices"
+    free_translation: bool = True
     seed: int = 0
     device: str | None = None
