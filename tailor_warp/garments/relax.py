@@ -13,6 +13,7 @@ VBD). The rest lengths are the flat pattern's, so relaxed triangles keep the mes
 from __future__ import annotations
 
 import numpy as np
+import warp as wp
 from rich.progress import track
 
 from tailor_warp.garments.mesher import triangle_angles
@@ -41,8 +42,6 @@ def body_collider(body: Body, device: str = "cpu") -> BodyMesh:
 
 def signed_offsets(points: np.ndarray, collider: BodyMesh) -> tuple[np.ndarray, np.ndarray]:
     """(closest body points, signed distances) of ``points``: negative inside."""
-    import warp as wp
-
     closest, signs = query_closest(wp.array(np.asarray(points, dtype=np.float32), dtype=wp.vec3, device=collider.device), collider)
     c = closest.numpy().astype(np.float64)
     return c, signs.numpy().astype(np.float64) * np.linalg.norm(points - c, axis=1)
@@ -64,37 +63,75 @@ def push_out(points: np.ndarray, collider: BodyMesh, clearance: float = CLEARANC
     return out if only is None else (out, d)
 
 
+@wp.kernel
+def _edge_corrections(x: wp.array(dtype=wp.vec3), i: wp.array(dtype=wp.int32), j: wp.array(dtype=wp.int32),
+                      rest: wp.array(dtype=wp.float32), delta: wp.array(dtype=wp.vec3)):
+    e = wp.tid()
+    a, b = i[e], j[e]
+    d = x[b] - x[a]
+    length = wp.max(wp.length(d), 1.0e-12)
+    c = d * (0.5 * (length - rest[e]) / length)
+    wp.atomic_add(delta, a, c)
+    wp.atomic_sub(delta, b, c)
+
+
+@wp.kernel
+def _apply_corrections(x: wp.array(dtype=wp.vec3), delta: wp.array(dtype=wp.vec3), scale: wp.array(dtype=wp.float32),
+                       moved: wp.array(dtype=wp.vec3)):
+    v = wp.tid()
+    moved[v] = x[v] + delta[v] * scale[v]
+
+
+@wp.kernel
+def _mirrored(moved: wp.array(dtype=wp.vec3), mirror: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.vec3)):
+    v = wp.tid()
+    m = mirror[v]
+    if m >= 0:
+        p = moved[m]
+        x[v] = 0.5 * (moved[v] + wp.vec3(-p[0], p[1], p[2]))
+    else:
+        x[v] = moved[v]
+
+
 def _jacobi(x: np.ndarray, edges: np.ndarray, rest: np.ndarray, movable: np.ndarray | None, collider: BodyMesh,
             mirror: np.ndarray, iterations: int, show_progress: bool = False) -> np.ndarray:
     """``iterations`` rounds of edge-length projection, collisions and mirroring on ``x``.
 
-    With ``movable`` (a boolean mask) only those vertices move, along the edges that touch them.
+    The edge projections run as Warp kernels; collisions every ``COLLIDE_EVERY`` rounds. With
+    ``movable`` (a boolean mask) only those vertices move, along the edges that touch them.
     """
     if movable is not None:
         keep = movable[edges[:, 0]] | movable[edges[:, 1]]
         edges, rest = edges[keep], rest[keep]
-    i, j = edges[:, 0], edges[:, 1]
     n = len(x)
-    degree = np.maximum(np.bincount(i, minlength=n) + np.bincount(j, minlength=n), 1).astype(np.float64)[:, None]
-    has_mirror = mirror >= 0
+    device = collider.device
+    degree = np.maximum(np.bincount(edges[:, 0], minlength=n) + np.bincount(edges[:, 1], minlength=n), 1)
+    scale = RELAXATION / degree * (1.0 if movable is None else movable)
+    i = wp.array(edges[:, 0].astype(np.int32), dtype=wp.int32, device=device)
+    j = wp.array(edges[:, 1].astype(np.int32), dtype=wp.int32, device=device)
+    rest_wp = wp.array(rest.astype(np.float32), dtype=wp.float32, device=device)
+    scale_wp = wp.array(scale.astype(np.float32), dtype=wp.float32, device=device)
+    mirror_wp = wp.array(mirror.astype(np.int32), dtype=wp.int32, device=device)
+    delta = wp.zeros(n, dtype=wp.vec3, device=device)
+    moved = wp.zeros(n, dtype=wp.vec3, device=device)
     everyone = np.arange(n) if movable is None else np.flatnonzero(movable)
     near = everyone
     steps = track(range(iterations), description="relaxing garment") if show_progress else range(iterations)
+    state = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
     for it in steps:
-        d = x[j] - x[i]
-        length = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
-        corr = (0.5 * (length - rest) / length)[:, None] * d
-        delta = np.stack([np.bincount(i, corr[:, k], n) - np.bincount(j, corr[:, k], n) for k in range(3)], axis=1)
-        if movable is not None:
-            delta[~movable] = 0.0
-        x += RELAXATION * delta / degree
-        if it % FULL_EVERY == 0:
-            x, dist = push_out(x, collider, only=everyone)
-            near = everyone[dist < NEAR]
-        elif it % COLLIDE_EVERY == 0:
-            x, _ = push_out(x, collider, only=near)
-        x[has_mirror] = 0.5 * (x[has_mirror] + x[mirror[has_mirror]] * [-1.0, 1.0, 1.0])
-    return x
+        delta.zero_()
+        wp.launch(_edge_corrections, len(edges), inputs=[state, i, j, rest_wp], outputs=[delta], device=device)
+        wp.launch(_apply_corrections, n, inputs=[state, delta, scale_wp], outputs=[moved], device=device)
+        wp.launch(_mirrored, n, inputs=[moved, mirror_wp], outputs=[state], device=device)
+        if it % COLLIDE_EVERY == 0:
+            x = state.numpy().astype(np.float64)
+            if it % FULL_EVERY == 0:
+                x, dist = push_out(x, collider, only=everyone)
+                near = everyone[dist < NEAR]
+            else:
+                x, _ = push_out(x, collider, only=near)
+            state = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
+    return state.numpy().astype(np.float64)
 
 
 def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.ndarray, faces: np.ndarray, collider: BodyMesh,
