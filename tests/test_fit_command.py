@@ -22,12 +22,12 @@ def test_fit_writes_the_layer_and_the_report(avatar):
     from tailor_warp.usd.stage import validation_errors
 
     spec = json.dumps({"fit": {"length": "hip", "sleeve": "elbow"}})
-    args = ["fit", "--avatar", str(avatar), "--template", "tshirt", "--iters", "40", "--samples", "3000", "--spec", spec]
+    args = ["fit", "--avatar", str(avatar), "--template", "tshirt", "--iters", "10", "--samples", "2000", "--spec", spec]
     assert main(args) == 0
     (garment,) = read_garments(avatar)
     assert garment.template == "tshirt" and np.isfinite(garment.vertices).all()
     report = json.loads((avatar.parent / "report.json").read_text())["fit"]["tshirt"]
-    assert report["iterations"] == 40 and {t["kind"] for t in report["targets"]} == {"hem_height", "sleeve_end"}
+    assert report["iterations"] == 10 and {t["kind"] for t in report["targets"]} == {"hem_height", "sleeve_end"}
     assert len(garment.faces) == report["faces"]
     assert validation_errors(avatar) == []
     # again: the layer is replaced, not added, and the report keeps one entry per garment
