@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "body": ("tailor_warp.body.command", "build a body (Anny) and write it as a USD avatar"),
     "templates": ("tailor_warp.garments.command", "list, build and import garment templates"),
     "fit": ("tailor_warp.fit.command", "fit a template to an avatar's body (NJF; measurement or ISM guidance)"),
+    "simcheck": ("tailor_warp.sim.command", "drape the garments on the body with Newton cloth and certify them READY / NOT READY"),
 }
 
 

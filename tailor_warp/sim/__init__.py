@@ -1,0 +1,36 @@
+"""Simulation readiness: drape each garment on the body with Newton cloth (VBD) and certify it.
+
+Public API:
+
+- ``simcheck(body, garments, fabric=None, settings=DrapeSettings(), thresholds=DEFAULT_THRESHOLDS,
+  device=None, progress=True) -> SimResult``: mesh checks, the drape, the drape checks; ``result.report``
+  is a :class:`SimReport` (verdict READY / NOT READY, every check with value and limit).
+- ``simcheck_avatar(avatar_usda, ...) -> SimResult``: the same on an avatar folder, writing
+  ``drape.usda`` (sublayered strongest) and the ``simcheck`` entry of ``report.json``.
+- ``FABRICS`` / ``fabric_named(name)``: fabric presets in SI units (``tailor_warp.sim.fabrics``).
+- ``DrapeSettings`` (``tailor_warp.sim.drape``) and ``Thresholds`` (``tailor_warp.sim.thresholds``):
+  the documented solver settings and READY limits.
+"""
+
+from tailor_warp.sim.drape import DrapeSettings
+from tailor_warp.sim.fabrics import FABRICS, Fabric, fabric_named
+from tailor_warp.sim.report import NOT_READY, READY, Check, GarmentReport, SimReport
+from tailor_warp.sim.simcheck import SimResult, simcheck, simcheck_avatar
+from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS, Thresholds
+
+__all__ = [
+    "simcheck",
+    "simcheck_avatar",
+    "SimResult",
+    "SimReport",
+    "GarmentReport",
+    "Check",
+    "READY",
+    "NOT_READY",
+    "DrapeSettings",
+    "Thresholds",
+    "DEFAULT_THRESHOLDS",
+    "FABRICS",
+    "Fabric",
+    "fabric_named",
+]

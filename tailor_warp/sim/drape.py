@@ -1,0 +1,371 @@
+"""Newton cloth drape: the body as a static collider, every garment as Newton cloth, gravity along -Y.
+
+Two Newton cloth solvers are available. ``style3d`` (projective dynamics with a PCG global solve)
+is the default because it converges on garment-length cloth at a cost a CPU can pay: a 40 x 40
+(78 cm) cotton sheet hanging for 1 s stretches 0.05 % with 1 substep x 4 iterations. ``vbd``
+(vertex block descent, Gauss-Seidel over colour groups) needs many sweeps on light, stiff cloth:
+the same sheet creeps to 5-7 % at 10 substeps x 1 iteration, and a 1 cm t-shirt on the Anny body
+stretched past 100 % in 0.5 s there, so a VBD drape certifies the solver's convergence rather than
+the garment; use it with many more substeps (and on a GPU).
+
+All garments of an avatar go into one Newton model, so layered garments (a shirt tucked under a
+jacket) collide with each other as well as with themselves and the body. The simulation records
+every frame's particle positions, speeds and kinetic energy; the checks (``metrics``) read them.
+It stops early, and says so, when positions turn NaN or any particle passes the explosion
+speed, because nothing after that point means anything.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import sys
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import warp as wp
+
+from tailor_warp.errors import InvalidParameterError, check_range
+from tailor_warp.sim.fabrics import Fabric, newton_cloth_params
+
+log = logging.getLogger(__name__)
+
+GRAVITY = 9.81  # m/s^2, along -Y
+SOLVERS = ("style3d", "vbd")
+
+
+@wp.kernel
+def _scale_velocities(qd: wp.array(dtype=wp.vec3), factor: float):
+    i = wp.tid()
+    qd[i] = qd[i] * factor
+
+
+@dataclass(frozen=True)
+class DrapeSettings:
+    """How the drape is simulated. Defaults give a 2 s drape that settles on CPU in about a minute
+    for a 10k-particle garment (see ``tailor bench sim``); every value is a solver argument."""
+
+    frames: int = 120  # 2 s at 60 fps: enough for a relaxed garment to fall onto the body and settle
+    fps: float = 60.0
+    # Style3D: 2 substeps keep a falling particle's motion per step (<= 8 mm at 1 m/s) inside the
+    # contact reach; 4 nonlinear iterations (10 PCG iterations each) converge the hanging sheet.
+    # VBD is Gauss-Seidel: on light, stiff cloth a few sweeps leave the long-wavelength sag
+    # unconverged, which shows as stretch that grows while the garment hangs; smaller steps
+    # converge far better per sweep than more sweeps per step (a 38 cm sheet hanging 1 s: 2x4
+    # creeps past 15 %, 10x1 holds 3 %, 10x2 1 %), so with VBD use substeps >= 10, iterations 1-2.
+    solver: str = "style3d"
+    substeps: int = 2
+    iterations: int = 4
+    # gravity ramps from 0 to g over the first frames, as GarmentCode's zero-gravity start: a
+    # garment fitted a few mm off the body then settles instead of dropping and bouncing
+    gravity_ramp_frames: int = 15
+    # air damping [1/s] on particle velocities: a quasi-static drape check wants the rest state,
+    # and real cloth is strongly damped by air and its own friction
+    air_damping: float = 3.0
+    # collision radius of each particle [m]: a few mm, like a garment's thickness plus air; Newton's
+    # 0.1 m default would hold the cloth a hand's width off the body
+    particle_radius: float = 0.003
+    # detection reach beyond the radius [m]: a particle falling at 1 m/s moves 8 mm per substep
+    contact_gap: float = 0.005
+    # body contact stiffness [N/m] and damping [N s/m]: stiff enough that a garment's weight
+    # (~0.1-1 N/m^2 over a particle's few cm^2) compresses the contact by far under a millimetre
+    contact_ke: float = 1.0e4
+    contact_kd: float = 1.0e-2
+    self_contact: bool = True
+    # self-contact interaction distance [m] (cloth thickness scale) and extra detection reach
+    self_contact_margin: float = 0.003
+    self_contact_gap: float = 0.002
+    # self-contact detection once per substep (before the solver's initial guess) or twice (also
+    # after it, Newton's default): once halves the detection cost, and with a substep's motion of
+    # a few mm against a 4 mm query radius the truncation bounds still hold
+    self_contact_detections: int = 1
+    # stop when a particle moves faster than this [m/s]: falling 2 s reaches 20 m/s, nothing in a
+    # drape on a standing body should come near it
+    explosion_speed: float = 30.0
+    # optional kinematic pose change of the body (A-pose -> arms down) over the first half of the
+    # drape, driven by the skeleton; off by default because it costs a BVH refit per substep
+    arms_down: bool = False
+
+    def __post_init__(self) -> None:
+        if self.solver not in SOLVERS:
+            raise InvalidParameterError(f"drape solver {self.solver!r} is unknown: expected one of {', '.join(SOLVERS)}")
+        check_range("drape setting", "frames", self.frames, 1, 100_000)
+        check_range("drape setting", "fps", self.fps, 1.0, 10_000.0)
+        check_range("drape setting", "substeps", self.substeps, 1, 1000)
+        check_range("drape setting", "iterations", self.iterations, 1, 1000)
+        check_range("drape setting", "particle_radius", self.particle_radius, 1e-4, 0.05)
+        check_range("drape setting", "contact_gap", self.contact_gap, 0.0, 0.1)
+        check_range("drape setting", "contact_ke", self.contact_ke, 1.0, 1e9)
+        check_range("drape setting", "explosion_speed", self.explosion_speed, 0.1, 1e6)
+        check_range("drape setting", "gravity_ramp_frames", self.gravity_ramp_frames, 0, 100_000)
+        check_range("drape setting", "air_damping", self.air_damping, 0.0, 1e4)
+        check_range("drape setting", "self_contact_detections", self.self_contact_detections, 1, 2)
+        for name in ("frames", "substeps", "iterations", "gravity_ramp_frames", "self_contact_detections"):
+            if int(getattr(self, name)) != getattr(self, name):
+                raise InvalidParameterError(f"drape setting {name}={getattr(self, name)!r} must be a whole number")
+
+    def to_dict(self) -> dict[str, float | int | bool]:
+        return asdict(self)
+
+
+@dataclass
+class Cloth:
+    """One garment to drape: its mesh in the body's frame and its fabric."""
+
+    name: str
+    vertices: np.ndarray  # (V, 3)
+    faces: np.ndarray  # (F, 3)
+    fabric: Fabric
+
+
+@dataclass
+class Drape:
+    """What the simulation produced, per garment in the order given.
+
+    ``positions[g]`` is (T + 1, V, 3) float32: frame 0 is the input shape, frame t is the state
+    after t frames. ``max_speed`` and ``kinetic_energy`` are (T,) per garment. When the run was
+    stopped (NaN or explosion), ``stopped_frame`` is the frame it stopped at and the arrays end there.
+    """
+
+    positions: list[np.ndarray]
+    max_speed: list[np.ndarray]
+    kinetic_energy: list[np.ndarray]
+    masses: list[np.ndarray]
+    fps: float
+    seconds: float
+    device: str
+    stopped_frame: int | None = None
+    stop_reason: str = ""
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def frames(self) -> int:
+        return self.positions[0].shape[0] - 1 if self.positions else 0
+
+
+def mean_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Mean length [m] of the mesh's triangle edges (each edge counted once per face it bounds)."""
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces)
+    lengths = np.linalg.norm(v[f] - v[np.roll(f, 1, axis=1)], axis=2)
+    return float(lengths.mean())
+
+
+def build_model(body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[Cloth], settings: DrapeSettings, device: str):
+    """The finalized Newton model: the body mesh on the static body (-1) and each cloth after it."""
+    import newton
+
+    builder = newton.ModelBuilder(up_axis=newton.Axis.Y)  # Newton's default is Z up; ours is Y
+    if settings.solver == "style3d":
+        newton.solvers.SolverStyle3D.register_custom_attributes(builder)
+    friction = float(np.mean([c.fabric.friction for c in cloths]))
+    shape_cfg = newton.ModelBuilder.ShapeConfig(ke=settings.contact_ke, kd=settings.contact_kd, mu=friction)
+    body_mesh = newton.Mesh(
+        np.asarray(body_vertices, dtype=np.float32), np.asarray(body_faces, dtype=np.int32).ravel(), compute_inertia=False
+    )
+    builder.add_shape_mesh(-1, mesh=body_mesh, cfg=shape_cfg, label="body")
+    for cloth in cloths:
+        with warnings.catch_warnings():
+            # mesh quality is checked (and reported) by mesh_checks before we get here
+            warnings.simplefilter("ignore")
+            if settings.solver == "style3d":
+                _add_style3d_cloth(builder, cloth, settings)
+                continue
+            params = newton_cloth_params(cloth.fabric, mean_edge_length(cloth.vertices, cloth.faces))
+            builder.add_cloth_mesh(
+                pos=wp.vec3(0.0, 0.0, 0.0),
+                rot=wp.quat_identity(),
+                scale=1.0,
+                vel=wp.vec3(0.0, 0.0, 0.0),
+                vertices=np.asarray(cloth.vertices, dtype=np.float32),
+                indices=np.asarray(cloth.faces, dtype=np.int32).ravel().tolist(),
+                particle_radius=settings.particle_radius,
+                label=cloth.name,
+                **params,
+            )
+    if settings.solver == "vbd":
+        builder.color(include_bending=True)  # VBD solves one colour group of particles at a time
+    model = builder.finalize(device=device)
+    # the particle side of the contact material; VBD averages it with the body shape's material
+    model.soft_contact_ke = settings.contact_ke
+    model.soft_contact_kd = settings.contact_kd
+    model.soft_contact_mu = friction
+    return model, body_mesh
+
+
+@contextlib.contextmanager
+def _frame_progress(frames: int, enabled: bool) -> Iterator[Callable[[], None]]:
+    """A rich progress bar over the drape's frames on stderr (a no-op when not enabled)."""
+    if not enabled:
+        yield lambda: None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    columns = (TextColumn("drape"), BarColumn(), MofNCompleteColumn(), TextColumn("frames"), TimeRemainingColumn())
+    with Progress(*columns, console=Console(file=sys.stderr), transient=True) as bar:
+        task = bar.add_task("drape", total=frames)
+        yield lambda: bar.advance(task)
+
+
+def grain_frames(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Each triangle flattened isometrically into its own 2D frame, u along the garment's grain.
+
+    Style3D takes the rest shape as 2D panel coordinates. Our garments are sewn, relaxed meshes,
+    so each triangle's rest metric is its 3D shape; the u axis follows world Y projected into the
+    triangle (the warp runs down a garment), falling back to X on horizontal triangles.
+    Returns (F, 3, 2) corner coordinates.
+    """
+    p = np.asarray(vertices, dtype=np.float64)[faces]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    n = np.cross(e1, e2)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    up = np.where(np.abs(n[:, 1:2]) > 0.95, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    u = up - np.einsum("ij,ij->i", up, n)[:, None] * n
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = np.cross(n, u)
+    rel = p - p[:, :1]
+    return np.stack([np.einsum("fkj,fj->fk", rel, u), np.einsum("fkj,fj->fk", rel, w)], axis=-1)
+
+
+def _add_style3d_cloth(builder, cloth: Cloth, settings: DrapeSettings) -> None:
+    """One garment as Style3D cloth: anisotropic (stretch, stretch, shear) membrane, bending B."""
+    from newton.solvers import style3d
+
+    faces = np.asarray(cloth.faces, dtype=np.int32)
+    panel = grain_frames(cloth.vertices, faces).reshape(-1, 2)
+    fab = cloth.fabric
+    style3d.add_cloth_mesh(
+        builder,
+        pos=wp.vec3(0.0, 0.0, 0.0),
+        rot=wp.quat_identity(),
+        vel=wp.vec3(0.0, 0.0, 0.0),
+        vertices=np.asarray(cloth.vertices, dtype=np.float32).tolist(),
+        indices=faces.ravel().tolist(),
+        panel_verts=panel.tolist(),
+        panel_indices=np.arange(3 * len(faces)).tolist(),
+        density=fab.density,
+        tri_aniso_ke=wp.vec3(fab.stretch, fab.stretch, fab.shear),
+        edge_aniso_ke=wp.vec3(fab.bend, fab.bend, fab.bend),
+        tri_kd=fab.damping,
+        particle_radius=settings.particle_radius,
+        label=cloth.name,
+    )
+
+
+def _solver(model, settings: DrapeSettings):
+    import newton
+
+    if settings.solver == "style3d":
+        solver = newton.solvers.SolverStyle3D(model, config=newton.solvers.SolverStyle3D.Config(iterations=settings.iterations))
+        if settings.self_contact:
+            solver.collision.radius = settings.self_contact_margin
+        else:
+            solver.collision = None
+        return solver
+    slot = newton.solvers.SolverVBD.CollisionSlot
+    once = newton.solvers.SolverVBD.CollisionFrequencyType.PRE_INIT
+    twice = newton.solvers.SolverVBD.CollisionFrequencyType.PRE_POST_INIT
+    return newton.solvers.SolverVBD(
+        model,
+        iterations=settings.iterations,
+        particle_enable_self_contact=settings.self_contact,
+        particle_self_contact_margin=settings.self_contact_margin,
+        particle_self_contact_gap=settings.self_contact_gap,
+        collision_frequency_type={slot.SOFT_SELF_CONTACT: once if settings.self_contact_detections == 1 else twice},
+    )
+
+
+def drape(
+    body_vertices: np.ndarray,
+    body_faces: np.ndarray,
+    cloths: list[Cloth],
+    settings: DrapeSettings = DrapeSettings(),
+    device: str = "cpu",
+    body_frames: Callable[[float], np.ndarray] | None = None,
+    progress: bool = True,
+) -> Drape:
+    """Simulate ``cloths`` falling onto the body for ``settings.frames`` frames.
+
+    ``body_frames(s)``, when given, returns the body's vertices at drape fraction ``s`` in [0, 1]
+    (a kinematic pose sequence); the collider's BVH is moved to them every substep.
+    """
+    import newton
+
+    started = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model, body_mesh = build_model(body_vertices, body_faces, cloths, settings, device)
+        solver = _solver(model, settings)
+    pipeline = newton.CollisionPipeline(model, soft_contact_gap=settings.contact_gap)
+    contacts = pipeline.contacts()
+    state0, state1, control = model.state(), model.state(), model.control()
+
+    counts = [len(c.vertices) for c in cloths]
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    mass = model.particle_mass.numpy().astype(np.float64)
+    positions = [np.empty((settings.frames + 1, n, 3), dtype=np.float32) for n in counts]
+    speed = [np.zeros(settings.frames) for _ in cloths]
+    energy = [np.zeros(settings.frames) for _ in cloths]
+    q = state0.particle_q.numpy()
+    for g in range(len(cloths)):
+        positions[g][0] = q[offsets[g] : offsets[g + 1]]
+
+    dt = 1.0 / settings.fps / settings.substeps
+    gravity = np.array([0.0, -GRAVITY, 0.0])
+    velocity_scale = float(np.exp(-settings.air_damping * dt))
+    stopped, reason = None, ""
+    with _frame_progress(settings.frames, enabled=progress) as advance:
+        for frame in range(settings.frames):
+            if frame <= settings.gravity_ramp_frames:
+                model.set_gravity(gravity * min(1.0, (frame + 1) / (settings.gravity_ramp_frames + 1)))
+                solver.notify_model_changed(newton.ModelFlags.MODEL_PROPERTIES)
+            if settings.solver == "style3d" and settings.self_contact:
+                solver.rebuild_bvh(state0)  # Style3D refits its self-contact BVH per step; rebuild per frame
+            for sub in range(settings.substeps):
+                if body_frames is not None:
+                    s = (frame * settings.substeps + sub + 1) / (settings.frames * settings.substeps)
+                    body_mesh.mesh.points.assign(np.asarray(body_frames(s), dtype=np.float32))
+                    body_mesh.mesh.refit()
+                state0.clear_forces()
+                pipeline.collide(state0, contacts)
+                solver.step(state0, state1, control, contacts, dt)
+                state0, state1 = state1, state0
+                if velocity_scale < 1.0:
+                    wp.launch(_scale_velocities, model.particle_count, inputs=[state0.particle_qd, velocity_scale], device=device)
+            q = state0.particle_q.numpy()
+            qd = state0.particle_qd.numpy().astype(np.float64)
+            v2 = np.einsum("ij,ij->i", qd, qd)
+            for g in range(len(cloths)):
+                sl = slice(offsets[g], offsets[g + 1])
+                positions[g][frame + 1] = q[sl]
+                speed[g][frame] = np.sqrt(v2[sl].max()) if np.isfinite(v2[sl]).all() else np.inf
+                energy[g][frame] = 0.5 * float(mass[sl] @ v2[sl])
+            advance()
+            top = max(s[frame] for s in speed)
+            if not np.isfinite(q).all() or not np.isfinite(top):
+                stopped, reason = frame + 1, f"particle positions became NaN or infinite at frame {frame + 1}"
+            elif top > settings.explosion_speed:
+                stopped, reason = frame + 1, f"a particle reached {top:.3g} m/s at frame {frame + 1} (explosion bound {settings.explosion_speed:g} m/s)"
+            if stopped is not None:
+                log.warning("drape stopped: %s", reason)
+                positions = [p[: frame + 2] for p in positions]
+                speed = [s[: frame + 1] for s in speed]
+                energy = [e[: frame + 1] for e in energy]
+                break
+    wp.synchronize_device(device)
+    return Drape(
+        positions=positions,
+        max_speed=speed,
+        kinetic_energy=energy,
+        masses=[mass[offsets[g] : offsets[g + 1]] for g in range(len(cloths))],
+        fps=settings.fps,
+        seconds=time.perf_counter() - started,
+        device=device,
+        stopped_frame=stopped,
+        stop_reason=reason,
+        warnings=sorted({str(w.message) for w in caught}),
+    )

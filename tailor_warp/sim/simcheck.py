@@ -1,0 +1,166 @@
+"""simcheck: drape every garment on the body with Newton and certify it READY or NOT READY.
+
+``simcheck(body, garments)`` works on the plain dataclasses; ``simcheck_avatar(avatar.usda)``
+reads them from an avatar folder, writes ``drape.usda`` (sublayered strongest, so the avatar plays
+the drape) and ``report.json`` beside it.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from tailor_warp.errors import InvalidMeshError, InvalidParameterError
+from tailor_warp.sim.drape import Cloth, DrapeSettings, drape
+from tailor_warp.sim.fabrics import Fabric, checked_fabric, fabric_named
+from tailor_warp.sim.mesh_checks import checked_arrays, mesh_checks
+from tailor_warp.sim.metrics import drape_checks
+from tailor_warp.sim.report import Check, GarmentReport, SimReport
+from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS, Thresholds
+from tailor_warp.types import Body, Garment
+
+log = logging.getLogger(__name__)
+
+# a garment failing one of these is kept out of the drape: Newton's adjacency and solve assume
+# them (a three-way edge, a zero-area triangle), so simulating would only add noise to the report
+BLOCKING_CHECKS = ("non_manifold_edges", "degenerate_triangles")
+
+
+@dataclass
+class SimResult:
+    """The report plus what the drape produced, per simulated garment (by name)."""
+
+    report: SimReport
+    positions: dict[str, np.ndarray] = field(default_factory=dict)  # (T + 1, V, 3) float32
+    vertex_strain: dict[str, np.ndarray] = field(default_factory=dict)  # (V,)
+    fps: float = 60.0
+
+
+def garment_fabric(garment: Garment, fabric: str | Fabric | None) -> Fabric:
+    """The fabric to drape ``garment`` in: ``fabric`` when given, else the garment's own."""
+    chosen = fabric if fabric is not None else (garment.fabric or "cotton")
+    return checked_fabric(chosen) if isinstance(chosen, Fabric) else fabric_named(chosen)
+
+
+def simcheck(
+    body: Body,
+    garments: list[Garment],
+    *,
+    fabric: str | Fabric | None = None,
+    settings: DrapeSettings = DrapeSettings(),
+    thresholds: Thresholds = DEFAULT_THRESHOLDS,
+    device: str | None = None,
+    progress: bool = True,
+) -> SimResult:
+    """Check, drape and measure every garment on ``body``; the report has one verdict per garment."""
+    from tailor_warp.devices import resolve_device
+    from tailor_warp.kernels import body_mesh, signed_distance
+
+    if not garments:
+        raise InvalidParameterError("simcheck needs at least one garment: the avatar has none")
+    names = [g.name for g in garments]
+    if len(set(names)) != len(names):
+        raise InvalidParameterError(f"garment names must be unique: got {names}")
+    device = resolve_device(device)
+    body_v, body_f = checked_arrays("body", body.vertices, body.faces)
+    body_bvh = body_mesh(body_v, body_f, device=device)
+
+    def body_sdf(points: np.ndarray) -> np.ndarray:
+        return signed_distance(points, body_bvh)
+
+    reports: dict[str, GarmentReport] = {}
+    cloths: list[Cloth] = []
+    for g in garments:
+        v, f = checked_arrays(g.name, g.vertices, g.faces)
+        fab = garment_fabric(g, fabric)
+        checks, _ = mesh_checks(v, f, thresholds, device)
+        depth = max(float(-body_sdf(v).min()), 0.0)
+        checks.append(Check("rest_penetration_depth", depth, thresholds.rest_penetration_depth, "m", note="deepest fitted vertex inside the body"))
+        blocked = [c.name for c in checks if c.name in BLOCKING_CHECKS and not c.passed]
+        reports[g.name] = GarmentReport(g.name, fab.name, len(v), checks, simulated=not blocked)
+        if blocked:
+            log.warning("garment %r is not simulated: %s failed", g.name, ", ".join(blocked))
+        else:
+            cloths.append(Cloth(g.name, v, f, fab))
+
+    result = SimResult(SimReport(list(reports.values()), settings.to_dict(), thresholds.to_dict(), device, 0, 0.0), fps=settings.fps)
+    if not cloths:
+        return result
+    body_frames = _arms_down_frames(body) if settings.arms_down else None
+    run = drape(body_v, body_f, cloths, settings, device=device, body_frames=body_frames, progress=progress)
+    # with a pose sequence the checks measure against the final pose, where the cloth came to rest
+    final_body_v = body_frames(1.0) if body_frames is not None else body_v
+    if body_frames is not None:
+        body_bvh = body_mesh(final_body_v, body_f, device=device)
+    for k, cloth in enumerate(cloths):
+        checks, metrics, strain = drape_checks(
+            run.positions[k], cloth.faces, run.max_speed[k], run.kinetic_energy[k], run.masses[k],
+            final_body_v, body_f, body_sdf, thresholds, device,
+        )
+        report = reports[cloth.name]
+        report.checks.extend(checks)
+        report.metrics.update(metrics)
+        result.positions[cloth.name] = run.positions[k]
+        result.vertex_strain[cloth.name] = strain
+    result.report = replace(result.report, frames=run.frames, seconds=run.seconds, stop_reason=run.stop_reason)
+    return result
+
+
+def _arms_down_frames(body: Body):
+    """The body's vertices at drape fraction s: the arms lower over the first half, then hold."""
+    from tailor_warp.body import arms_down_pose, pose_body
+
+    def at(s: float) -> np.ndarray:
+        return pose_body(body, arms_down_pose(body, amount=min(1.0, 2.0 * s)))
+
+    return at
+
+
+def simcheck_avatar(
+    avatar_usda: str | Path,
+    *,
+    fabric: str | Fabric | None = None,
+    settings: DrapeSettings = DrapeSettings(),
+    thresholds: Thresholds = DEFAULT_THRESHOLDS,
+    device: str | None = None,
+    progress: bool = True,
+    write: bool = True,
+) -> SimResult:
+    """:func:`simcheck` on the avatar at ``avatar_usda``; with ``write``, drape.usda and report.json beside it."""
+    from tailor_warp.atomic import write_json_atomic
+    from tailor_warp.body import read_body
+    from tailor_warp.garments import read_garments
+    from tailor_warp.usd.drape import write_drape_layer
+    from tailor_warp.usd.stage import open_stage
+
+    avatar_usda = Path(avatar_usda)
+    open_stage(avatar_usda)  # a clear error for a missing or unreadable file before anything heavy
+    body = read_body(avatar_usda)
+    garments = read_garments(avatar_usda)
+    if not garments:
+        raise InvalidMeshError(f"avatar {str(avatar_usda)!r} has no garments under /Avatar/Garments: add one with 'tailor garment' first")
+    result = simcheck(body, garments, fabric=fabric, settings=settings, thresholds=thresholds, device=device, progress=progress)
+    if write:
+        if result.positions:
+            write_drape_layer(avatar_usda, result.positions, result.vertex_strain, result.fps)
+        report_path = avatar_usda.parent / "report.json"
+        write_json_atomic(report_path, merged_report(report_path, result.report.to_dict()))
+    return result
+
+
+def merged_report(path: Path, simcheck_report: dict) -> dict:
+    """report.json's content with ``simcheck`` set to this report; the other stages' keys kept."""
+    data: dict = {}
+    if path.is_file():
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            log.warning("%s is not valid JSON: starting a new report", path)
+        if not isinstance(data, dict):
+            data = {}
+    data["simcheck"] = simcheck_report
+    return data

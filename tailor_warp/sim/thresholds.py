@@ -1,0 +1,81 @@
+"""The one documented config of what READY means: every threshold, with why it has its value.
+
+A garment is READY when every check passes. GarmentCode (Korosteleva et al., GarmentCodeData)
+is the starting point: its simulator fails a garment with more than 35 body-crossing edges or
+more than 300 self-intersections, or that never reaches static equilibrium (all but 1.5 % of
+vertices moving less than 0.03 cm per frame). Our garments are single meshes fitted to the body,
+so several limits are tighter than theirs; each comment says why.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    # --- before simulating: the mesh itself ---
+    # Newton's validate_triangle_mesh warnings (degenerate, sliver, tiny-angle triangles): a cloth
+    # mesh Newton itself complains about is not one we hand to a TD
+    newton_mesh_issues: int = 0
+    # edges shared by more than two triangles: the bending and self-contact adjacency Newton builds
+    # (MeshAdjacency) assumes a 2-manifold, and no sewn garment has a three-way seam in one mesh
+    non_manifold_edges: int = 0
+    # triangles below this area [m^2] are degenerate: Newton's own bound (1 mm^2); our garments
+    # are meshed at ~1 cm, so real triangles are ~50x larger
+    min_triangle_area: float = 1.0e-6
+    degenerate_triangles: int = 0
+    # longest edge / shortest altitude above this is a sliver (Newton's bound, worst angle < ~3 deg):
+    # its stiffness matrix is ill-conditioned and VBD's per-vertex solve rings on it
+    max_aspect_ratio: float = 20.0
+    sliver_triangles: int = 0
+    # edge-through-triangle crossings at rest: a garment that already passes through itself cannot
+    # be untangled by a penalty-contact solver; GarmentCode only counts after draping
+    rest_self_intersections: int = 0
+    # deepest garment vertex inside the body at rest [m]: the fit keeps garments at least 5 mm
+    # outside (its collision margin), so 1 cm inside is a fitting failure, not skin compression
+    rest_penetration_depth: float = 0.01
+
+    # --- during and after the drape ---
+    # any NaN/inf position fails outright (value 1 = non-finite)
+    non_finite: int = 0
+    # fastest particle at any frame [m/s]: a garment settling on a standing body moves at a few
+    # cm/s; 5 m/s only happens when the solver injects energy (an explosion)
+    max_speed: float = 5.0
+    # growth of the garment's bounding-box diagonal (final / initial): a drape changes the
+    # garment's extent by centimetres, an exploding solve by multiples
+    extent_growth: float = 1.5
+    # kinetic energy per kilogram of cloth at the last frame [J/kg] = half the mean squared speed:
+    # 1e-3 is an rms speed of 4.5 cm/s, i.e. the garment has stopped falling
+    kinetic_energy: float = 1.0e-3
+    # GarmentCode's static equilibrium: vertices moving more than `static_motion` between the last
+    # two frames; 0.03 cm in their cm units is 0.3 mm per frame (1.8 cm/s at 60 fps)
+    static_motion: float = 3.0e-4
+    non_static_percent: float = 1.5
+    # cloth edges that cross the body surface after the drape; GarmentCode allows 35 on garments
+    # with several separately sewn panels; ours are one fitted mesh, and a crossing shows in render
+    body_crossings: int = 35
+    # deepest cloth vertex inside the body after the drape [m]: contact holds particles a radius
+    # (3 mm) off the skin, so more than 5 mm inside means the contact gave way
+    penetration_depth: float = 0.005
+    # cloth edges crossing cloth triangles after the drape; GarmentCode allows 300 across its
+    # multi-panel garments; a fitted single-layer garment should keep almost none
+    self_intersections: int = 300
+    # principal stretch - 1 of the worst triangle, and of the 95th percentile, after the drape.
+    # Fabric under its own weight strains well under 1 %; what remains is VBD's unconverged
+    # Gauss-Seidel sag (see DrapeSettings.substeps) plus local pinching at contacts. A triangle
+    # stretched 50 % is a snag (caught on the body), 15 % across 5 % of the garment is a garment
+    # too small for its body.
+    peak_strain: float = 0.5
+    strain_p95: float = 0.15
+    # how far the drape moved the design [m]: a fitted garment should fall onto the body by about
+    # its ease; a mean move above 4 cm or any vertex moving 25 cm means the fitted shape was not
+    # one the fabric can hold (a hem sliding off the hips, a sleeve falling off the shoulder)
+    drift_mean: float = 0.04
+    drift_max: float = 0.25
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+DEFAULT_THRESHOLDS = Thresholds()
