@@ -10,6 +10,7 @@ import json
 BENCHMARKS: dict[str, str] = {
     "body": "tailor_warp.bench.body",
     "fit": "tailor_warp.bench.fit",
+    "sim": "tailor_warp.bench.sim",
 }
 
 
