@@ -15,7 +15,7 @@ a topology per template, a BVH per body) and call the functions every iteration:
 """
 
 from tailor_warp.kernels.blocking import Cylinders, cylinders
-from tailor_warp.kernels.collision import BodyMesh, body_mesh, signed_distance
+from tailor_warp.kernels.collision import BodyMesh, body_mesh, closest_body_points, signed_distance
 from tailor_warp.kernels.njf import NJFOperators, PoissonSystem, njf_operators, poisson_system
 from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, surface_topology
 from tailor_warp.kernels.torch_bridge import (
@@ -44,6 +44,7 @@ __all__ = [
     "body_mesh",
     "collision_loss",
     "signed_distance",
+    "closest_body_points",
     # blocking cylinders
     "Cylinders",
     "cylinders",

@@ -6,9 +6,14 @@ differentiated with that closest point held fixed, which is exact: the gradient 
 to a surface is the unit vector from its closest point (the closest point's own motion is
 orthogonal to it), times the sign.
 
-The sign comes from the generalized winding number by default, which is robust on bodies that
-are not watertight (holes at the eyes, mouth or neck of a scan); ``sign="normal"`` uses the
-closest face's normal instead, faster but wrong near holes and sharp concave creases.
+The sign comes from the angle-weighted pseudo-normal of the closest feature on a closed body
+(exact there, and cheap), and from the generalized winding number on a body that is not closed
+(holes at the eyes, mouth or neck of a scan), where the pseudo-normal is wrong near the holes;
+the winding number is robust but costs about 20x more per query on the CPU.
+
+For the loss, only points closer than eps to the body, or inside it, matter. The query is
+therefore bounded: a point with no body face within the bound is tested for inside (ray parity on
+a closed body, winding number otherwise) and searched further only when it is inside.
 """
 
 from __future__ import annotations
@@ -42,38 +47,85 @@ class BodyMesh:
         return self.sign == "winding"
 
 
-def body_mesh(vertices: np.ndarray, faces: np.ndarray, device: str | None = None, sign: str = "winding") -> BodyMesh:
-    """The body ``(vertices, faces)`` as a Warp BVH mesh on ``device``, signed by ``sign``."""
-    if sign not in SIGN_METHODS:
-        raise InvalidParameterError(f"sign method {sign!r} is unknown: expected one of {', '.join(SIGN_METHODS)}")
+def is_closed(faces: np.ndarray) -> bool:
+    """True when every edge is shared by exactly two faces that traverse it in opposite directions."""
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    n = int(directed.max()) + 1
+    keys = directed[:, 0] * n + directed[:, 1]
+    reverse = directed[:, 1] * n + directed[:, 0]
+    return len(np.unique(keys)) == len(keys) and bool(np.isin(reverse, keys).all())
+
+
+def body_mesh(vertices: np.ndarray, faces: np.ndarray, device: str | None = None, sign: str = "auto") -> BodyMesh:
+    """The body ``(vertices, faces)`` as a Warp BVH mesh on ``device``.
+
+    ``sign="auto"`` picks "normal" (the angle-weighted pseudo-normal, exact on a closed,
+    consistently oriented surface and cheap) when the body is closed, else "winding".
+    """
+    if sign not in SIGN_METHODS + ("auto",):
+        raise InvalidParameterError(f"sign method {sign!r} is unknown: expected auto or one of {', '.join(SIGN_METHODS)}")
     v, f = checked_mesh(vertices, faces, "body")
+    if sign == "auto":
+        sign = "normal" if is_closed(f) else "winding"
     device = resolve_device(device)
-    points = wp.array(v, dtype=wp.vec3, device=device)
-    indices = wp.array(f.ravel(), dtype=wp.int32, device=device)
-    # keep `points` and `indices` alive: wp.Mesh holds references to them
-    return BodyMesh(v, f, wp.Mesh(points=points, indices=indices), device, sign)
+    mesh = wp.Mesh(
+        points=wp.array(v, dtype=wp.vec3, device=device),
+        indices=wp.array(f.ravel(), dtype=wp.int32, device=device),
+        support_winding_number=sign == "winding",
+    )
+    return BodyMesh(v, f, mesh, device, sign)
+
+
+@wp.func_native("return wp::mesh_query_winding_number(id, p, accuracy);")
+def winding_number(id: wp.uint64, p: wp.vec3, accuracy: float) -> float:
+    """The fast (dipole-approximated) generalized winding number of the mesh at p."""
+    ...
+
+
+@wp.func
+def inside_by_rays(mesh: wp.uint64, p: wp.vec3) -> bool:
+    """Parity vote of three rays in generic directions (no ray grazes an edge on purpose)."""
+    votes = wp.mesh_query_ray_count_intersections(mesh, p, wp.normalize(wp.vec3(1.0, 0.0137, 0.0219))) % 2
+    votes += wp.mesh_query_ray_count_intersections(mesh, p, wp.normalize(wp.vec3(-0.0173, 1.0, 0.0311))) % 2
+    votes += wp.mesh_query_ray_count_intersections(mesh, p, wp.normalize(wp.vec3(0.0291, -0.0157, -1.0))) % 2
+    return votes >= 2
 
 
 @wp.kernel
-def closest_points(
+def closest_point_kernel(
     mesh: wp.uint64,
     winding: int,
+    bound: float,
     points: wp.array(dtype=wp.vec3),
     closest: wp.array(dtype=wp.vec3),
     signs: wp.array(dtype=wp.float32),
 ):
+    """Closest body point and sign (-1 inside, +1 outside) of each point; sign 0 marks a point
+    outside the body and farther than ``bound`` from it, whose closest point is not searched."""
     i = wp.tid()
     p = points[i]
-    if winding != 0:
-        q = wp.mesh_query_point_sign_winding_number(mesh, p, MAX_QUERY_DISTANCE, 2.0, 0.5)
-    else:
-        q = wp.mesh_query_point_sign_normal(mesh, p, MAX_QUERY_DISTANCE)
-    if q.result:
-        closest[i] = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
-        signs[i] = q.sign
-    else:  # an empty mesh cannot happen (checked_mesh); keep the point outside and distance zero
-        closest[i] = p
-        signs[i] = 1.0
+    max_dist = bound
+    for _attempt in range(2):
+        if winding != 0:
+            q = wp.mesh_query_point_sign_winding_number(mesh, p, max_dist, 2.0, 0.5)
+        else:
+            q = wp.mesh_query_point_sign_normal(mesh, p, max_dist)
+        if q.result:
+            closest[i] = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
+            signs[i] = q.sign
+            return
+        # nothing within `bound`: the point is far outside (no loss) or deep inside (search on)
+        if winding != 0:
+            inside = winding_number(mesh, p, 2.0) > 0.5
+        else:
+            inside = inside_by_rays(mesh, p)
+        if not inside:
+            closest[i] = p
+            signs[i] = 0.0
+            return
+        max_dist = MAX_QUERY_DISTANCE
+    closest[i] = p  # unreachable for a non-empty mesh
+    signs[i] = 0.0
 
 
 @wp.kernel
@@ -86,25 +138,31 @@ def penetration_loss(
     loss: wp.array(dtype=wp.float32),
 ):
     i = wp.tid()
-    d = signs[i] * wp.length(points[i] - closest[i])
-    wp.atomic_add(loss, 0, wp.max(eps - d, 0.0) * scale)
+    if signs[i] != 0.0:  # sign 0: farther outside than eps, no loss
+        d = signs[i] * wp.length(points[i] - closest[i])
+        wp.atomic_add(loss, 0, wp.max(eps - d, 0.0) * scale)
 
 
-def query_closest(points: wp.array, body: BodyMesh) -> tuple[wp.array, wp.array]:
-    """(closest points, signs) of Warp ``points`` (vec3) on ``body``."""
+def query_closest(points: wp.array, body: BodyMesh, bound: float = MAX_QUERY_DISTANCE) -> tuple[wp.array, wp.array]:
+    """(closest points, signs) of Warp ``points`` (vec3) on ``body``; sign 0 beyond ``bound`` outside."""
     closest = wp.empty(points.shape[0], dtype=wp.vec3, device=points.device)
     signs = wp.empty(points.shape[0], dtype=wp.float32, device=points.device)
-    wp.launch(closest_points, points.shape[0], inputs=[body.mesh.id, int(body.winding), points], outputs=[closest, signs], device=points.device)
+    wp.launch(closest_point_kernel, points.shape[0], inputs=[body.mesh.id, int(body.winding), float(bound), points], outputs=[closest, signs], device=points.device)
     return closest, signs
 
 
-def signed_distance(points: np.ndarray, body: BodyMesh) -> np.ndarray:
-    """Signed distances (N,) float64 of ``points`` (N, 3) to ``body``: negative inside."""
+def closest_body_points(points: np.ndarray, body: BodyMesh) -> tuple[np.ndarray, np.ndarray]:
+    """``(closest (N, 3), signed distances (N,))`` of ``points`` (N, 3) on ``body``, float64, negative inside."""
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or not np.isfinite(p).all():
         raise InvalidParameterError(f"points have shape {p.shape} (or are not finite): expected finite (N, 3) coordinates")
     if len(p) == 0:
-        return np.zeros(0)
-    wp_points = wp.array(p, dtype=wp.vec3, device=body.device)
-    closest, signs = query_closest(wp_points, body)
-    return signs.numpy().astype(np.float64) * np.linalg.norm(p - closest.numpy(), axis=1)
+        return np.zeros((0, 3)), np.zeros(0)
+    closest, signs = query_closest(wp.array(p, dtype=wp.vec3, device=body.device), body)
+    c = closest.numpy().astype(np.float64)
+    return c, signs.numpy().astype(np.float64) * np.linalg.norm(p - c, axis=1)
+
+
+def signed_distance(points: np.ndarray, body: BodyMesh) -> np.ndarray:
+    """Signed distances (N,) float64 of ``points`` (N, 3) to ``body``: negative inside."""
+    return closest_body_points(points, body)[1]

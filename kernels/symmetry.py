@@ -73,7 +73,7 @@ def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray) -> wp.array:
     lo, hi = bounds
     extent = np.maximum(hi - lo, 1e-9)
     surface = 2.0 * (extent[0] * extent[1] + extent[1] * extent[2] + extent[2] * extent[0])
-    cell = float(max(2.0 * np.sqrt(surface / max(n, 1)), 1e-6))
+    cell = float(max(np.sqrt(surface / max(n, 1)), 1e-6))
     grid = wp.HashGrid(128, 128, 128, device=points.device)
     grid.build(points, cell)
     neighbours = wp.empty(n, dtype=wp.int32, device=points.device)

@@ -24,6 +24,9 @@ from tailor_warp.kernels.sampling import sampling_kernels
 from tailor_warp.kernels.symmetry import chamfer_loss_kernel, nearest_mirror_neighbours
 
 _SCALARS = {torch.float32: wp.float32, torch.float64: wp.float64}
+# The collision query searches eps + this far for the closest body point; beyond it a point is
+# known to carry no loss once it is known to be outside. Any margin > 0 is exact.
+COLLISION_MARGIN = 1e-3
 
 
 def _scalar(t: torch.Tensor) -> type:
@@ -48,6 +51,7 @@ def _wp_scalar_array(t: torch.Tensor) -> wp.array:
 @contextlib.contextmanager
 def _on_torch_stream(device: torch.device) -> Iterator[str]:
     """Run Warp launches on torch's current stream of ``device``; yields the Warp device name."""
+    wp.init()  # idempotent; the losses may be the first Warp call of a process
     wp_device = wp.device_from_torch(device)
     if wp_device.is_cuda:
         with wp.ScopedStream(wp.stream_from_torch(device)):
@@ -258,7 +262,7 @@ class _CollisionLoss(torch.autograd.Function):
     @staticmethod
     def forward(ctx, points, body: BodyMesh, eps: float):
         with _on_torch_stream(points.device):
-            closest, signs = query_closest(_wp(points, wp.vec3), body)
+            closest, signs = query_closest(_wp(points, wp.vec3), body, bound=max(float(eps), 0.0) + COLLISION_MARGIN)
         inputs = [points, wp.to_torch(closest), wp.to_torch(signs), float(eps), 1.0 / len(points)]
         ctx.inputs = inputs
         return _forward_loss(penetration_loss, len(points), inputs, points.device)
@@ -268,12 +272,17 @@ class _CollisionLoss(torch.autograd.Function):
         return _adjoint_loss(penetration_loss, len(ctx.inputs[0]), ctx.inputs, grad), None, None
 
 
+def _warp_device(t: torch.Tensor) -> str:
+    wp.init()
+    return wp.device_from_torch(t.device).alias
+
+
 def _loss_points(points: torch.Tensor, device: str, what: str) -> torch.Tensor:
     """``points`` as float32 (the precision of Warp's BVH and hash grid) after checks."""
     _points3(points)
     if len(points) == 0:
         raise InvalidParameterError("points are empty: expected at least one sample")
-    if wp.device_from_torch(points.device).alias != device:
+    if _warp_device(points) != device:
         raise InvalidParameterError(f"points are on {points.device}: expected the {what}'s device {device}")
     return points.to(torch.float32)
 
@@ -298,7 +307,7 @@ class _BlockingLoss(torch.autograd.Function):
 
 def blocking_loss(points: torch.Tensor, cylinders: Cylinders) -> torch.Tensor:
     """L_blk = mean_i sum_k t_ik [p_i inside cylinder k], t the depth past the closed end."""
-    p = _loss_points(points, wp.device_from_torch(points.device).alias, "points")
+    p = _loss_points(points, _warp_device(points), "points")
     if len(cylinders) == 0:
         return p.sum() * 0.0
     as_tensor = lambda a: torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32, device=p.device)  # noqa: E731
@@ -325,7 +334,7 @@ class _SymmetryLoss(torch.autograd.Function):
 
 def symmetry_loss(points: torch.Tensor) -> torch.Tensor:
     """L_sym: symmetric Chamfer distance (squared) between ``points`` and their mirror across x = 0."""
-    return _SymmetryLoss.apply(_loss_points(points, wp.device_from_torch(points.device).alias, "points"))
+    return _SymmetryLoss.apply(_loss_points(points, _warp_device(points), "points"))
 
 
 class _LaplacianLoss(torch.autograd.Function):

@@ -21,6 +21,7 @@ import warp as wp
 from tailor_warp import kernels as K
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 
+wp.config.log_level = wp.LOG_WARNING  # module-load lines would drown the test output
 wp.init()
 DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() and torch.cuda.is_available() else [])
 SEEDS = [0, 1, 2]
@@ -230,10 +231,13 @@ def test_signed_distance_matches_igl_on_a_closed_body(sign, device):
     v, f = sphere(3)
     body = K.body_mesh(v, f, device, sign=sign)
     p = points_around(1.0, 0.5, 2000, 0)
-    d = K.signed_distance(p, body)
+    closest, d = K.closest_body_points(p, body)
     ref = igl.signed_distance(p, v, f.astype(np.int64), igl.SIGNED_DISTANCE_TYPE_WINDING_NUMBER)[0]
     np.testing.assert_array_equal(np.sign(d), np.sign(ref))
     np.testing.assert_allclose(d, ref, atol=1e-5)
+    # the closest points lie on the body at distance |d| (not compared to igl's: ties pick either)
+    np.testing.assert_allclose(igl.point_mesh_squared_distance(closest, v, f.astype(np.int64))[0], 0.0, atol=1e-10)
+    np.testing.assert_allclose(np.linalg.norm(p - closest, axis=1), np.abs(d), atol=1e-5)
 
 
 @pytest.mark.parametrize("device", DEVICES)
