@@ -64,6 +64,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(argv)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
+    if args.command not in (None, "parse"):  # parsing imports no Warp; keep it light
+        import warp as wp
+
+        # Warp logs every module load at INFO: noise for a user unless they asked for detail.
+        wp.config.log_level = wp.LOG_DEBUG if args.verbose else wp.LOG_WARNING
     if args.command is None:
         parser.print_help()
         return 2

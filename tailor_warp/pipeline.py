@@ -113,7 +113,9 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
 
     summary = stage("usd", lambda: _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], sim, settings,
                                                  seconds, hits, warnings))
-    log.info("%s: %s -> %s", "READY" if summary["ready"] else "NOT READY", spec.prompt or "(spec)", out_dir / "avatar.usda")
+    log.info("%s: %s -> %s", sim.report.verdict, spec.prompt or "(spec)", out_dir / "avatar.usda")
+    for failure in sim.report.failures():
+        log.warning("simcheck: %s", failure)
     return summary
 
 
@@ -199,10 +201,10 @@ def _fit(garment_spec: GarmentSpec, garment, body, fit_settings, settings: Gener
 
 def _simcheck(garment_specs: Sequence[GarmentSpec], garments, body, settings: GenerateSettings) -> Callable[[], Any]:
     def run():
-        from tailor_warp.sim import simcheck
+        from tailor_warp.sim import DrapeSettings, simcheck
 
-        options = {} if settings.sim_frames is None else {"frames": settings.sim_frames}
-        return simcheck(body, garments, device=settings.device, progress=settings.progress, **options)
+        drape = DrapeSettings() if settings.sim_frames is None else DrapeSettings(frames=settings.sim_frames)
+        return simcheck(body, garments, settings=drape, device=settings.device, progress=settings.progress)
 
     return run
 
@@ -212,17 +214,18 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
     """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``."""
     from tailor_warp.body import write_avatar
     from tailor_warp.garments import write_garment_layer
-    from tailor_warp.sim import write_drape
+    from tailor_warp.usd.drape import write_drape_layer
     from tailor_warp.usd.stage import validation_errors
 
     started = time.perf_counter()
     scratch = out_dir.with_name(f".{out_dir.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
-        avatar = write_avatar(scratch, body)
+        avatar = write_avatar(scratch / "avatar.usda", body)
         for garment_spec, garment in zip(spec.garments, garments):
             color = garment_spec.colors_rgb[0] if garment_spec.colors_rgb else None
             write_garment_layer(avatar, garment, **({"color": color} if color else {}))
-        write_drape(avatar, sim)
+        if sim.positions:
+            write_drape_layer(avatar, sim.positions, sim.vertex_strain, sim.fps)
         errors = validation_errors(avatar)
         if errors:  # our own writers broke the contract: a bug, not bad input
             raise RuntimeError(f"the avatar written to {out_dir} fails USD validation: {errors}")
@@ -237,14 +240,14 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
         summary = {
             "prompt": spec.prompt,
             "seed": spec.seed,
-            "ready": sim.ready,
+            "ready": sim.report.ready,
             "avatar": str(out_dir / "avatar.usda"),
             "spec": spec.to_dict(),
             "warnings": warnings,
             "seconds": dict(seconds),
             "cached": dict(hits),
             "fit": {g.name: r for g, r in zip(garments, fit_reports)},
-            "simcheck": sim.to_dict(),
+            "simcheck": sim.report.to_dict(),
             "versions": {"tailor-warp": __version__, **package_versions()},
         }
         write_json_atomic(scratch / "report.json", summary)

@@ -4,4 +4,4 @@ from __future__ import annotations
 
 import warp as wp
 
-wp.config.quiet = True  # kernels still compile once and are cached on disk; keep test output readable
+wp.config.log_level = wp.LOG_WARNING  # modules still compile once and are cached; keep output readable
