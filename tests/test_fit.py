@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from scipy.spatial import cKDTree
 
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit import FitSettings, blocking_cylinders, fit_garment, normalization, resolve_targets
@@ -47,12 +48,14 @@ def tube(top: float, bottom: float, top_radii: tuple[float, float], bottom_radii
             c, d = a + segments, b + segments
             faces += [[a, b, c], [b, d, c]] if i % 2 == 0 else [[a, d, c], [a, b, d]]
     f = np.array(faces, dtype=np.int32)
+    distance, mirror = cKDTree(v).query(v * [-1.0, 1.0, 1.0])  # the tube is its own mirror image
+    assert distance.max() < 1e-9
     return Garment(
         name="tube", template="tube", category=category, vertices=v, faces=f,
         uv=np.random.default_rng(0).random((len(v), 2)).astype(np.float32), uv_faces=f.copy(), panels=["tube"],
         panel_of_face=np.zeros(len(f), np.int32),
         boundaries={"waist": [np.arange(segments)], "hem": [np.arange((rings - 1) * segments, rings * segments)]},
-        mirror=np.full(len(v), -1, np.int32), skin_joints=np.zeros((len(v), 1), np.int32),
+        mirror=mirror.astype(np.int32), skin_joints=np.zeros((len(v), 1), np.int32),
         skin_weights=np.ones((len(v), 1), np.float32))
 
 

@@ -112,6 +112,8 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     translation = torch.zeros(3, dtype=torch.float32, device=device, requires_grad=settings.free_translation)
     optimizer = torch.optim.Adam([jacobians, translation] if settings.free_translation else [jacobians], lr=settings.lr)
     symmetric = garment_spec.symmetric_geometry
+    # the vertex Chamfer is exact only on a mesh that is its own mirror image (every vertex has a partner)
+    mirror_vertices = settings.symmetry == "vertices" and bool((np.asarray(garment.mirror) >= 0).all())
 
     terms: dict[str, torch.Tensor] = {}
     with _progress(progress, settings.iterations, garment.name) as advance:
@@ -126,7 +128,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
                 "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
             }
             if symmetric:
-                terms["sym"] = settings.lambda_sym * symmetry_loss(v if settings.symmetry == "vertices" else points)
+                terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points)
             loss = sum(terms.values())
             if not torch.isfinite(loss):
                 raise InvalidMeshError(f"fit of {garment.name!r} diverged at iteration {it} (loss {loss.item()}): "

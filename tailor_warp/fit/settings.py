@@ -24,7 +24,8 @@ class FitSettings:
     gradient, at lambda_sym = 5e5 the largest term, jitters vertices and wrecks triangles over
     600 iterations (min angle 24 -> 5 degrees, 7 flipped faces). Our templates are built
     mirror-symmetric, so their vertex set is its own mirror image and the vertex Chamfer is an
-    exact, noise-free zero at symmetry.
+    exact, noise-free zero at symmetry; a garment whose ``mirror`` map has gaps (an imported,
+    asymmetric mesh) falls back to the samples.
     ``free_translation`` adds one translation of the whole garment to the optimized variables:
     the Jacobians fix the shape only up to translation, and the Poisson solve pins it by keeping
     the centroid, so lengthening a skirt by 20 cm would otherwise lift its waist by about 10.
