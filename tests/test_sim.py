@@ -1,0 +1,210 @@
+"""simcheck: fabric mapping, strain and intersection measures against independent references,
+READY on relaxed garments, NOT READY for the right reason on broken ones, drape.usda playback.
+
+Drapes here run 20-40 frames instead of the 2 s default: the synthetic hood settles by frame 30
+(gravity ramps over 15), and the broken-garment checks fail on the mesh or within a few frames.
+The three-body acceptance test at full template resolution is marked slow.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tailor_warp.bench.sim import capsule_surface
+from tailor_warp.errors import InvalidParameterError
+from tailor_warp.sim import FABRICS, READY, DrapeSettings, fabric_named, simcheck
+from tailor_warp.sim.fabrics import POISSON_RATIO, newton_cloth_params
+from tailor_warp.sim.intersections import edge_crossings, unique_edges
+from tailor_warp.sim.metrics import triangle_strain
+from tailor_warp.types import Body, Garment, Skeleton
+
+FAST = DrapeSettings(frames=40)
+
+
+def synthetic_body(spacing: float = 0.02) -> Body:
+    """A closed capsule "body" (radius 15 cm, y 0.3-1.45 m) with a one-joint skeleton."""
+    v, f = capsule_surface(0.15, 0.3, 1.45, spacing)
+    n = len(v)
+    skeleton = Skeleton(["root"], np.array([-1]), np.eye(4)[None])
+    return Body(v, f, np.zeros((1, 2), np.float32), np.zeros_like(f), skeleton, np.zeros((n, 1), np.int32),
+                np.ones((n, 1), np.float32), {}, np.zeros(0, np.int32), {}, {})
+
+
+def hood(spacing: float = 0.02, name: str = "hood", fabric: str = "cotton") -> Garment:
+    """A capsule-topped tube 1 cm outside the body's top, open at y = 0.9 (a relaxed garment)."""
+    v, f = capsule_surface(0.16, 0.3, 1.46, spacing, bottom=0.9)
+    n = len(v)
+    return Garment(name, "synthetic_hood", "upper", v, f, np.zeros((1, 2), np.float32), np.zeros_like(f), ["hood"],
+                   np.zeros(len(f), np.int32), {}, -np.ones(n, np.int32), np.zeros((n, 1), np.int32),
+                   np.ones((n, 1), np.float32), fabric=fabric)
+
+
+def failed_names(result, garment: str = "hood") -> set[str]:
+    return {c.name for c in result.report.garment(garment).failed}
+
+
+# --- fabrics -------------------------------------------------------------------------------------
+
+def test_fabric_presets_are_physical_and_map_to_the_isotropic_modulus():
+    assert set(FABRICS) == {"cotton", "denim", "silk", "knit", "leather", "wool"}
+    for fab in FABRICS.values():
+        assert 0.03 < fab.density < 1.5 and fab.stretch > fab.shear > 0 and 0 < fab.friction < 1
+        p = newton_cloth_params(fab, 0.01)
+        mu, lam = p["tri_ke"], p["tri_ka"]
+        # plane-stress identities: Young's modulus and Poisson ratio back from the Lame pair
+        assert 4 * mu * (mu + lam) / (2 * mu + lam) == pytest.approx(fab.stretch, rel=1e-9)
+        assert lam / (2 * mu + lam) == pytest.approx(POISSON_RATIO, rel=1e-9)
+        assert p["edge_ke"] == pytest.approx(fab.bend / 0.01)
+    assert FABRICS["denim"].density > FABRICS["cotton"].density > FABRICS["silk"].density
+    with pytest.raises(InvalidParameterError, match="denim"):
+        fabric_named("denimm")
+
+
+# --- measures against independent references -----------------------------------------------------
+
+def test_triangle_strain_is_the_stretch_of_a_known_deformation():
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(0, 0.5, size=(60, 2))
+    from scipy.spatial import Delaunay
+
+    f = Delaunay(xy).simplices.astype(np.int32)
+    v = np.column_stack([xy, np.zeros(len(xy))])
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    assert np.allclose(triangle_strain(v, v @ q.T + 0.3, f), 0.0, atol=1e-9)  # rigid motion: no strain
+    # a uniform in-plane deformation diag(1.2, 0.9) stretches every triangle by 1.2 at most
+    deformed = (v * np.array([1.2, 0.9, 1.0])) @ q.T
+    assert np.allclose(triangle_strain(v, deformed, f), 0.2, atol=1e-9)
+    # against the edge lengths: no edge of a triangle can stretch more than its largest stretch
+    edges = np.linalg.norm(deformed[f] - np.roll(deformed[f], 1, 1), axis=2) / np.linalg.norm(v[f] - np.roll(v[f], 1, 1), axis=2)
+    assert (edges <= 1.2 + 1e-9).all()
+
+
+def _brute_force_crossings(points, edges, sv, sf, same):
+    """Segment-triangle crossings by solving p + t d = a + u e1 + v e2 for every pair."""
+    out = np.zeros(len(edges), int)
+    for k, (i, j) in enumerate(edges):
+        p, d = points[i], points[j] - points[i]
+        for tri in sf:
+            if same and (i in tri or j in tri):
+                continue
+            a, b, c = sv[tri]
+            m = np.column_stack([-d, b - a, c - a])
+            if abs(np.linalg.det(m)) < 1e-14:
+                continue
+            t, u, w = np.linalg.solve(m, p - a)
+            out[k] += (0 <= t <= 1) and u >= 0 and w >= 0 and u + w <= 1
+    return out
+
+
+def test_edge_crossings_match_brute_force():
+    rng = np.random.default_rng(3)
+    sv, sf = capsule_surface(0.1, 0.0, 0.4, 0.06)
+    pts = rng.uniform(-0.15, 0.45, size=(40, 3)) * np.array([1, 1, 1])
+    edges = rng.integers(0, 40, size=(60, 2))
+    edges = edges[edges[:, 0] != edges[:, 1]]
+    got = edge_crossings(pts, edges, sv, sf, same_mesh=False)
+    assert got.sum() > 5 and np.array_equal(got, _brute_force_crossings(pts, edges, sv, sf, False))
+    # a mesh against itself: a folded sheet whose flap passes through it
+    v, f = capsule_surface(0.1, 0.0, 0.4, 0.06, bottom=0.15)
+    v = v.copy()
+    band = v[:, 1] < 0.22
+    v[band, 0] *= -0.3  # pulls one side of the lower band through the other
+    v += rng.normal(scale=2e-3, size=v.shape)  # off the degenerate edge-on-edge configurations
+    e = unique_edges(f)
+    got = edge_crossings(v, e, v, f, same_mesh=True)
+    assert np.array_equal(got, _brute_force_crossings(v, e, v, f, True))
+
+
+# --- READY and NOT READY -------------------------------------------------------------------------
+
+def test_relaxed_synthetic_garment_is_ready_and_settles_on_the_body():
+    result = simcheck(synthetic_body(), [hood()], settings=FAST, progress=False)
+    report = result.report
+    assert report.verdict == READY, report.failures()
+    g = report.garment("hood")
+    assert g.check("penetration_depth").value <= 0.005 and g.check("body_crossings").value == 0
+    top = result.positions["hood"][:, :, 1].max(axis=1)
+    # it fell the 1 cm gap less the particle radius onto the dome (1.45 m + 3 mm) and stayed
+    assert top[0] == pytest.approx(1.46, abs=1e-4) and top[-1] == pytest.approx(1.453, abs=1.5e-3)
+    assert json.loads(json.dumps(report.to_dict()))["verdict"] == READY
+
+
+def test_garment_pushed_into_the_body_is_not_ready():
+    g = hood()
+    g = replace(g, vertices=g.vertices - np.array([0.0, 0.0, 0.03]))  # back wall 2 cm inside the body
+    result = simcheck(synthetic_body(), [g], settings=replace(FAST, frames=20), progress=False)
+    failed = failed_names(result)
+    assert "rest_penetration_depth" in failed
+    assert result.report.garment("hood").check("rest_penetration_depth").value == pytest.approx(0.02, abs=2e-3)
+    # the contact pushes the cloth back out within the drape, so the fitted shape is what fails
+    assert result.report.verdict != READY
+
+
+def test_folded_self_intersecting_garment_is_not_ready():
+    g = hood()
+    v = g.vertices.copy()
+    fold = 1.0
+    band = v[:, 1] < fold  # the lowest 10 cm fold up and inwards, through the garment's own wall
+    depth = fold - v[band, 1]
+    r = np.linalg.norm(v[band][:, [0, 2]], axis=1)
+    scale = (0.16 + 0.008 - 0.012 * depth / 0.1) / r
+    v[band, 0] *= scale
+    v[band, 2] *= scale
+    v[band, 1] = fold + depth
+    result = simcheck(synthetic_body(), [replace(g, vertices=v)], settings=replace(FAST, frames=5), progress=False)
+    assert "rest_self_intersections" in failed_names(result)
+    assert result.report.garment("hood").check("rest_self_intersections").value > 10
+
+
+def test_non_manifold_edge_is_not_ready_and_not_simulated():
+    g = hood()
+    a, b = g.faces[0, 0], g.faces[0, 1]
+    v = np.vstack([g.vertices, g.vertices[[a, b]].mean(axis=0) + [0.0, 0.0, 0.02]])
+    f = np.vstack([g.faces, [[a, b, len(g.vertices)]]])  # a fin: a third triangle on edge (a, b)
+    g = replace(g, vertices=v, faces=f, panel_of_face=np.zeros(len(f), np.int32), mirror=-np.ones(len(v), np.int32))
+    result = simcheck(synthetic_body(), [g], settings=FAST, progress=False)
+    report = result.report.garment("hood")
+    assert "non_manifold_edges" in failed_names(result) and report.check("non_manifold_edges").value == 1
+    assert not report.simulated and result.report.verdict != READY and not result.positions
+
+
+def test_degenerate_triangles_are_not_ready():
+    g = hood()
+    v = g.vertices.copy()
+    a, b, c = g.faces[len(g.faces) // 2]
+    v[c] = 0.5 * (v[a] + v[b])  # the triangle collapses onto its edge (a, b)
+    result = simcheck(synthetic_body(), [replace(g, vertices=v)], settings=FAST, progress=False)
+    report = result.report.garment("hood")
+    assert {"degenerate_triangles", "newton_mesh_issues"} <= failed_names(result)
+    assert report.check("degenerate_triangles").value >= 1 and not report.simulated
+
+
+def test_exploding_contact_stiffness_is_detected():
+    # Newton's cloth solvers shrug off huge membrane stiffness (1e13 N/m stays put); what blows up
+    # is a huge contact stiffness with one substep against cloth that starts deep in the body
+    g = hood(spacing=0.03)
+    g = replace(g, vertices=g.vertices - np.array([0.0, 0.0, 0.04]))
+    boom = replace(FAST, frames=10, contact_ke=1e9, substeps=1, iterations=1)
+    result = simcheck(synthetic_body(0.03), [g], settings=boom, progress=False)
+    assert "max_speed" in failed_names(result)
+    assert result.report.garment("hood").check("max_speed").value > 5.0
+
+
+def test_bad_inputs_raise_tailor_errors():
+    with pytest.raises(InvalidParameterError, match="fabric"):
+        simcheck(synthetic_body(), [hood()], fabric="tweed", settings=FAST, progress=False)
+    with pytest.raises(InvalidParameterError, match="substeps"):
+        DrapeSettings(substeps=0)
+    with pytest.raises(InvalidParameterError, match="solver"):
+        DrapeSettings(solver="pbd")
+    g = hood()
+    bad = g.vertices.copy()
+    bad[3] = np.nan
+    from tailor_warp.errors import InvalidMeshError
+
+    with pytest.raises(InvalidMeshError, match="NaN"):
+        simcheck(synthetic_body(), [replace(g, vertices=bad)], settings=FAST, progress=False)
