@@ -18,7 +18,7 @@ import pickle
 import shutil
 import time
 import uuid
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -78,7 +78,8 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
         started = time.perf_counter()
         result = run()
         seconds[name] = round(time.perf_counter() - started, 3)
-        cached = " (cached)" if hits.get(name) else ""
+        mine = [hit for entry, hit in hits.items() if entry.split(":")[0] == name]
+        cached = f" ({sum(mine)} of {len(mine)} cached)" if any(mine) else ""
         log.info("%-9s %6.1f s%s", name, seconds[name], cached)
         return result
 
@@ -87,12 +88,12 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
         log.warning("parse: %s", warning)
 
     body_key = {"body": spec.body, "code": source_digest("tailor_warp.body")}
-    body = stage("body", lambda: _cached(cache_dir, "body", body_key, _build_body(spec), settings, hits, "body"))
+    body = stage("body", lambda: _cached(cache_dir, "body", body_key, _build_body(spec), settings, hits))
 
     garment_keys = [{"template": g.template, "design": _design(g), "libraries": settings.libraries,
                      "body": body_key, "code": source_digest("tailor_warp.garments")} for g in spec.garments]
     garments = stage("garments", lambda: [
-        _cached(cache_dir, "garment", key, _build_garment(g, body, settings), settings, hits, "garments")
+        _cached(cache_dir, f"garments:{g.template}", key, _build_garment(g, body, settings), settings, hits)
         for g, key in zip(spec.garments, garment_keys)
     ])
 
@@ -101,15 +102,14 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
                  "settings": fit_settings, "code": source_digest("tailor_warp.fit", "tailor_warp.kernels")}
                 for g, key in zip(spec.garments, garment_keys)]
     fits = stage("fit", lambda: [
-        _cached(cache_dir, "fit", key, _fit(g, garment, body, fit_settings, settings), settings, hits, "fit")
+        _cached(cache_dir, f"fit:{g.template}", key, _fit(g, garment, body, fit_settings, settings), settings, hits)
         for g, garment, key in zip(spec.garments, garments, fit_keys)
     ])
     fitted = [garment for garment, _ in fits]
 
     sim_key = {"fits": fit_keys, "materials": [g.material for g in spec.garments], "frames": settings.sim_frames,
                "code": source_digest("tailor_warp.sim")}
-    sim = stage("simcheck", lambda: _cached(cache_dir, "simcheck", sim_key, _simcheck(spec.garments, fitted, body, settings),
-                                            settings, hits, "simcheck"))
+    sim = stage("simcheck", lambda: _cached(cache_dir, "simcheck", sim_key, _simcheck(fitted, body, settings), settings, hits))
 
     summary = stage("usd", lambda: _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], sim, settings,
                                                  seconds, hits, warnings))
@@ -128,16 +128,19 @@ def _spec(prompt: str | AvatarSpec, seed: int, settings: GenerateSettings) -> tu
     return dataclasses.replace(result.spec, seed=seed), list(result.warnings)
 
 
-def _cached(cache_dir: Path, name: str, key: dict, compute: Callable[[], Any], settings: GenerateSettings,
-            hits: dict[str, bool], stage_name: str) -> Any:
-    """``compute()``'s result through the stage cache (pickled: the cache is local and ours)."""
+def _cached(cache_dir: Path, entry_name: str, key: dict, compute: Callable[[], Any], settings: GenerateSettings,
+            hits: dict[str, bool]) -> Any:
+    """``compute()``'s result through the stage cache (pickled: the cache is local and ours).
+
+    ``entry_name`` is ``stage`` or ``stage:item``; ``hits[entry_name]`` records whether it was reused.
+    """
 
     def store(folder: Path) -> None:
         with open(folder / "result.pickle", "wb") as f:
             pickle.dump(compute(), f, protocol=pickle.HIGHEST_PROTOCOL)
 
-    entry, hit = cached_stage(cache_dir, name, key, store, force=settings.force)
-    hits[stage_name] = hits.get(stage_name, True) and hit
+    entry, hit = cached_stage(cache_dir, entry_name.split(":")[0], key, store, force=settings.force)
+    hits[entry_name] = hit
     with open(entry / "result.pickle", "rb") as f:
         return pickle.load(f)
 
@@ -199,7 +202,7 @@ def _fit(garment_spec: GarmentSpec, garment, body, fit_settings, settings: Gener
     return run
 
 
-def _simcheck(garment_specs: Sequence[GarmentSpec], garments, body, settings: GenerateSettings) -> Callable[[], Any]:
+def _simcheck(garments, body, settings: GenerateSettings) -> Callable[[], Any]:
     def run():
         from tailor_warp.sim import DrapeSettings, simcheck
 

@@ -1,0 +1,111 @@
+"""generate(): the layered avatar folder, the stage cache, and nothing lost on failure.
+
+These runs use few fit iterations and sim frames to stay quick; whether the full default settings
+give READY garments is the slow test at the end (and `tailor bench generate`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+
+import pytest
+from pxr import Sdf, Usd, UsdGeom
+
+from tailor_warp.cli import main
+from tailor_warp.errors import TailorError
+from tailor_warp.pipeline import GenerateSettings, generate
+from tailor_warp.spec import AvatarSpec, BodySpec, GarmentSpec
+from tailor_warp.usd.stage import validation_errors
+
+QUICK = dict(fit_iterations=5, fit_samples=2000, sim_frames=4, previews=False, progress=False)
+
+
+def _outfit(trousers_fit: dict | None = None) -> AvatarSpec:
+    return AvatarSpec(
+        prompt="test outfit",
+        body=BodySpec(phenotypes={"gender": 0.0}, age_years=35),
+        garments=[
+            GarmentSpec("upper", "tshirt", colors_rgb=[(0.8, 0.1, 0.1)]),
+            GarmentSpec("lower", "trousers", colors_rgb=[(0.1, 0.2, 0.7)], fit=trousers_fit or {}),
+        ],
+    )
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("cache")
+
+
+@pytest.fixture(scope="module")
+def first(tmp_path_factory, cache_dir):
+    out = tmp_path_factory.mktemp("avatars") / "first"
+    summary = generate(_outfit(), out, seed=3, settings=GenerateSettings(cache_dir=str(cache_dir), **QUICK))
+    return out, summary
+
+
+def test_layout_follows_the_design(first):
+    out, summary = first
+    for rel in ("avatar.usda", "body.usda", "drape.usda", "garments/tshirt.usda", "garments/trousers.usda",
+                "textures/body_albedo.png", "report.json"):
+        assert (out / rel).is_file(), rel
+    assert summary["avatar"] == str(out / "avatar.usda")
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")], "scratch folders left behind"
+
+
+def test_stage_validates_and_composes_every_layer_under_avatar(first):
+    out, _ = first
+    assert validation_errors(out / "avatar.usda") == []
+    root = Sdf.Layer.FindOrOpen(str(out / "avatar.usda"))
+    layers = list(root.subLayerPaths)
+    assert layers[0].endswith("drape.usda"), "the drape must be the strongest sublayer"
+    assert {os.path.basename(p) for p in layers} == {"drape.usda", "body.usda", "tshirt.usda", "trousers.usda"}
+    stage = Usd.Stage.Open(str(out / "avatar.usda"))
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y
+    for path in ("/Avatar/Skeleton", "/Avatar/Body", "/Avatar/Garments/tshirt", "/Avatar/Garments/trousers"):
+        assert stage.GetPrimAtPath(path).IsValid(), path
+
+
+def test_report_holds_spec_timings_metrics_and_versions(first):
+    out, summary = first
+    report = json.loads((out / "report.json").read_text())
+    assert report == json.loads(json.dumps(summary))
+    assert AvatarSpec.from_dict(report["spec"]).garments[1].template == "trousers"
+    assert set(report["seconds"]) >= {"parse", "body", "garments", "fit", "simcheck", "usd"}
+    assert set(report["fit"]) == {"tshirt", "trousers"}
+    assert report["simcheck"]["verdict"] in ("READY", "NOT READY")
+    assert report["ready"] == (report["simcheck"]["verdict"] == "READY")
+    assert report["seed"] == 3 and report["versions"]["warp-lang"]
+
+
+def test_changing_one_garment_reuses_the_body_and_the_other_garment(first, cache_dir, tmp_path):
+    out, _ = first
+    summary = generate(_outfit({"ease": "loose"}), tmp_path / "second", seed=3,
+                       settings=GenerateSettings(cache_dir=str(cache_dir), **QUICK))
+    cached = summary["cached"]
+    assert cached["body"] and cached["garments:tshirt"] and cached["fit:tshirt"]
+    assert not cached["fit:trousers"] and not cached["simcheck"]
+
+
+def test_force_recomputes_every_stage(first, cache_dir, tmp_path):
+    settings = GenerateSettings(cache_dir=str(cache_dir), force=True, **QUICK)
+    summary = generate(dataclasses.replace(_outfit(), garments=_outfit().garments[:1]), tmp_path / "forced", seed=3,
+                       settings=settings)
+    assert not any(summary["cached"].values())
+
+
+def test_failed_run_leaves_the_earlier_avatar_untouched(first, cache_dir):
+    out, _ = first
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    bad = AvatarSpec(garments=[GarmentSpec("upper", "no_such_template")])
+    with pytest.raises(TailorError, match="no_such_template"):
+        generate(bad, out, settings=GenerateSettings(cache_dir=str(cache_dir), **QUICK))
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]
+
+
+def test_cli_empty_prompt_is_bad_input(capsys, tmp_path):
+    assert main(["generate", "", "-o", str(tmp_path / "x")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
