@@ -29,6 +29,9 @@ import numpy as np
 BODY_COUNT = (100, 140)  # capsule sections: 14,002 vertices
 WEIGHTS = {"collision": 5e5, "blocking": 1e5, "symmetry": 5e5, "laplacian": 2e4, "normal": 2e4}
 EPS = 0.005
+CG_TOLERANCE = 1e-8  # relative residual; a direct solve is at ~1e-15
+CG_MAX_ITERATIONS = 2000
+CG_MAX_VERTICES = 12_000
 CDIST_ROWS = 2048  # rows of one torch.cdist chunk: 2048 x 50k floats = 400 MB
 
 
@@ -299,19 +302,23 @@ def _time_solvers(n_vertices: int) -> dict:
     row["superlu_factor_ms"] = 1000 * (time.perf_counter() - start)
     row["superlu_solve_ms"] = _best_ms(lambda: lu.solve(b_next))
 
+    if n_vertices > CG_MAX_VERTICES:
+        return row  # Warp's CG costs minutes per solve on the CPU beyond this size
     x_prev = lu.solve(b)
     matrix = wps.bsr_from_triplets(n, n, wp.array(a.row, dtype=int), wp.array(a.col, dtype=int), wp.array(a.data, dtype=wp.float64))
-    iterations = []
-    for c in range(3):
-
-        def cg(c=c):
-            x = wp.array(x_prev[:, c].copy(), dtype=wp.float64)
-            it, _, _ = wpl.cg(matrix, wp.array(b_next[:, c], dtype=wp.float64), x, tol=1e-10, maxiter=5 * n, use_cuda_graph=False)
-            iterations.append(int(it))
-
-        row[f"warp_cg_warm_solve_ms_{'xyz'[c]}"] = _best_ms(cg)
-    row["warp_cg_warm_solve_ms"] = sum(row.pop(f"warp_cg_warm_solve_ms_{k}") for k in "xyz")
-    row["warp_cg_iterations"] = max(iterations)
+    wpl.cg(matrix, wp.array(b[:, 0], dtype=wp.float64), wp.zeros(n, dtype=wp.float64), maxiter=2, use_cuda_graph=False)  # compile
+    cg_ms, iterations, residual = 0.0, 0, 0.0
+    for c in range(3):  # warm-started from the previous right-hand side's solution
+        x = wp.array(x_prev[:, c].copy(), dtype=wp.float64)
+        start = time.perf_counter()
+        it, err, _ = wpl.cg(matrix, wp.array(b_next[:, c], dtype=wp.float64), x, tol=CG_TOLERANCE, maxiter=CG_MAX_ITERATIONS, use_cuda_graph=False)
+        cg_ms += 1000 * (time.perf_counter() - start)
+        iterations += int(it.numpy()[0]) if hasattr(it, "numpy") else int(it)
+        residual = max(residual, float(err.numpy()[0]) if hasattr(err, "numpy") else float(err))
+    bx, y = wp.array(b_next[:, 0], dtype=wp.float64), wp.zeros(n, dtype=wp.float64)
+    spmv_ms = _best_ms(lambda: wps.bsr_mv(matrix, bx, y))
+    # the floor: CG cannot beat one sparse product per iteration, whatever its overheads
+    row |= {"warp_cg_warm_solve_ms": cg_ms, "warp_cg_iterations": iterations, "warp_cg_residual": residual, "warp_cg_floor_ms": iterations * spmv_ms}
     return row
 
 
