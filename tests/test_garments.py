@@ -260,7 +260,8 @@ def test_garment_layer_validates_and_reads_back(built, bodies, tmp_path):
     for layer in layers:
         assert validation_errors(layer) == []
     assert validation_errors(avatar) == []
-    assert list(Sdf.Layer.FindOrOpen(str(avatar)).subLayerPaths)[-2:] == ["./garments/tshirt.usda", "./garments/trousers.usda"]
+    root = Sdf.Layer.FindOrOpen(str(avatar))
+    assert list(root.subLayerPaths)[-2:] == ["./garments/tshirt.usda", "./garments/trousers.usda"]
     back = {g.name: g for g in read_garments(avatar)}
     assert set(back) == {"tshirt", "trousers"}
     for original in (shirt, trousers):

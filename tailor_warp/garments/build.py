@@ -25,6 +25,7 @@ from tailor_warp.types import Body, Garment
 log = logging.getLogger(__name__)
 
 EDGE_LENGTH = 0.01  # m, the target edge length of template meshes
+SNUG_OPENINGS = ("neck", "waist")  # openings a band holds against the body
 
 
 def build_garment(template: str, body: Body, design: dict | None = None, library_dirs=(), edge_length: float = EDGE_LENGTH,
@@ -53,8 +54,9 @@ def _built(info: TemplateInfo, body: Body, design: dict | None, h: float, name: 
     params = designs.checked_design(info.name, info.design, design)
     pattern = designs.FAMILIES[info.family](body_sizes(body), info.name, info.category, params)
     mesh = stitch(pattern, body_sizes(body), h)
+    snug = [loop for label in SNUG_OPENINGS for loop in mesh.boundaries.get(label, [])]
     vertices = relax(mesh.vertices, mesh.edges, mesh.rest_lengths, mesh.mirror, mesh.faces, body_collider(body, device),
-                     show_progress=show_progress)
+                     snug=np.concatenate(snug) if snug else None, show_progress=show_progress)
     joints, weights = transfer_skin_weights(vertices, mesh.faces, body)
     log.debug("built %s: %d vertices in %.1f s", info.name, len(vertices), time.perf_counter() - started)
     return Garment(

@@ -21,7 +21,7 @@ from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, 
 from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
 
-HEM_LEVELS = ("waist", "high_hip", "hip", "crotch", "thigh", "above_knee", "knee", "midi", "calf", "ankle")
+HEM_LEVELS = ("waist", "high_hip", "hip", "crotch", "thigh", "above_knee", "knee", "below_knee", "midi", "calf", "ankle", "floor")
 SLEEVE_LENGTHS = ("none", "cap", "short", "elbow", "three_quarter", "wrist")
 FLOOR_CLEARANCE = 0.03  # m: the longest hem stays this far above the floor (and the feet)
 CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
@@ -33,8 +33,9 @@ def hem_height(sizes: Sizes, level: str, offset: float) -> float:
     knee, ankle = h["knee"] + 0.03, h["ankle"] + 0.05
     heights = {
         "waist": h["waist"], "high_hip": 0.5 * (h["waist"] + h["hip"]), "hip": h["hip"] - 0.03,
-        "crotch": h["crotch"] - 0.03, "thigh": 0.5 * (h["crotch"] + knee), "above_knee": knee + 0.08,
-        "knee": knee, "midi": knee - 0.35 * (knee - ankle), "calf": knee - 0.6 * (knee - ankle), "ankle": ankle,
+        "crotch": h["crotch"] - 0.03, "thigh": h["crotch"] - 0.45 * (h["crotch"] - knee), "above_knee": knee + 0.08,
+        "knee": knee, "below_knee": knee - 0.15 * (knee - ankle), "midi": knee - 0.35 * (knee - ankle),
+        "calf": knee - 0.6 * (knee - ankle), "ankle": ankle, "floor": h["ankle"] - 0.02,
     }
     if level not in heights:
         raise unknown_name_error("garment length", level, HEM_LEVELS)
@@ -187,7 +188,7 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
     top_y = waist_y if waist_y is not None else h["waist"] - design["rise_drop"]
     hem_y = hem_height(sizes, design["length"], design["length_offset"])
     crotch_y = h["crotch"] - design["crotch_drop"]
-    if hem_y > crotch_y - 0.06:
+    if hem_y > crotch_y - 0.04:
         raise InvalidParameterError(f"{name} length {design['length']!r} is above the crotch: expected 'thigh' or longer")
     hip_y = min(h["hip"], top_y - 0.04)
     waist = float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + 0.5 * ease + 0.02
@@ -197,9 +198,9 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
     leg_girths = np.array([g["ankle"] + ease + 0.10, g["knee"] + ease + 0.05, g["thigh"] + ease, g["thigh"] + ease])
     thigh = leg_girths[2]
     hem = max(float(np.interp(hem_y, leg_levels, leg_girths)) * design["flare"], g["ankle"] + 0.1)
-    leg_girths = np.where(leg_levels <= hem_y, hem, leg_girths)
-    leg_levels = np.concatenate([[hem_y], leg_levels[leg_levels > hem_y]])
-    leg_girths = np.concatenate([[hem], leg_girths[-len(leg_levels) + 1:]])
+    above_hem = leg_levels > hem_y  # the leg's ring starts at the hem
+    leg_levels = np.concatenate([[hem_y], leg_levels[above_hem]])
+    leg_girths = np.concatenate([[hem], leg_girths[above_hem]])
 
     def half(share: float, ext: float) -> list[Edge]:
         v = lambda y: y - top_y  # noqa: E731 - panel v is height below the waist seam
@@ -322,12 +323,30 @@ def jumpsuit(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
 FAMILIES = {"top": top, "trousers": trousers, "skirt": skirt, "jumpsuit": jumpsuit}
 
 
+# The fit vocabulary of tailor_warp.spec.FIT_WORDS, as design values (names with '-' or ' ' are
+# also accepted with '_').
+WORDS: dict[str, dict[str, str | float]] = {
+    "length": {"cropped": "waist", "mini": "thigh"},
+    "sleeve": {"sleeveless": "none", "long": "wrist"},
+    "ease": {"skin_tight": 0.0, "fitted": 0.04, "regular": 0.08, "loose": 0.16, "oversized": 0.26},
+    "flare": {"straight": 1.0, "a_line": 1.5, "flared": 2.0, "full": 2.8},
+    "neckline": {"crew": 0.08, "turtleneck": 0.03, "boat": 0.04, "scoop": 0.14, "v_neck": 0.17, "halter": 0.12,
+                 "off_shoulder": 0.1},
+}
+
+
 def checked_design(template: str, defaults: dict, design: dict | None) -> dict:
-    """``defaults`` overridden by ``design``, with unknown names and out-of-range numbers rejected."""
+    """``defaults`` overridden by ``design``, with unknown names and out-of-range numbers rejected.
+
+    Values may be the fit words of ``WORDS`` (``"loose"``, ``"three-quarter"``...).
+    """
     merged = dict(defaults)
     for key, value in (design or {}).items():
         if key not in defaults:
             raise unknown_name_error(f"design parameter of {template}", key, defaults)
+        if isinstance(value, str):
+            word = value.strip().lower().replace("-", "_").replace(" ", "_")
+            value = WORDS.get(key, {}).get(word, word if isinstance(defaults[key], str) else value)
         if isinstance(defaults[key], str):
             merged[key] = str(value)
         else:

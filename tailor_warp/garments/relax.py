@@ -17,17 +17,18 @@ import warp as wp
 from rich.progress import track
 
 from tailor_warp.garments.mesher import triangle_angles
-from tailor_warp.kernels import BodyMesh, body_mesh
-from tailor_warp.kernels.collision import query_closest
+from tailor_warp.kernels import BodyMesh, body_mesh, closest_body_points
 from tailor_warp.types import Body
 
 CLEARANCE = 0.004  # m kept between cloth vertices and the body's surface
-ITERATIONS = 200
+ITERATIONS = 300
 COLLIDE_EVERY = 4
 # Between full collision queries (every FULL_EVERY iterations) only vertices that were within
 # NEAR of the body are checked: a vertex cannot travel that far in so few iterations.
 FULL_EVERY = 24
 NEAR = 0.03
+SNUG_DISTANCE = 0.012  # m
+SNUG_PULL = 0.3  # of the way toward the body per collision round
 POLISH_BELOW_DEG = 24.0
 POLISH_RINGS = 5
 POLISH_ITERATIONS = 300
@@ -36,15 +37,8 @@ RELAXATION = 1.6  # Jacobi over-relaxation of the edge constraints (converges fo
 
 
 def body_collider(body: Body, device: str = "cpu") -> BodyMesh:
-    """The body's BVH; the sign comes from the face normal (the body is closed and fast to sign)."""
-    return body_mesh(body.vertices, body.faces, device=device, sign="normal")
-
-
-def signed_offsets(points: np.ndarray, collider: BodyMesh) -> tuple[np.ndarray, np.ndarray]:
-    """(closest body points, signed distances) of ``points``: negative inside."""
-    closest, signs = query_closest(wp.array(np.asarray(points, dtype=np.float32), dtype=wp.vec3, device=collider.device), collider)
-    c = closest.numpy().astype(np.float64)
-    return c, signs.numpy().astype(np.float64) * np.linalg.norm(points - c, axis=1)
+    """The body's BVH (signed by pseudo-normals on a closed body, by winding numbers otherwise)."""
+    return body_mesh(body.vertices, body.faces, device=device)
 
 
 def push_out(points: np.ndarray, collider: BodyMesh, clearance: float = CLEARANCE, only: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | np.ndarray:
@@ -55,7 +49,7 @@ def push_out(points: np.ndarray, collider: BodyMesh, clearance: float = CLEARANC
     """
     p = np.asarray(points, dtype=np.float64)
     idx = np.arange(len(p)) if only is None else only
-    c, d = signed_offsets(p[idx], collider)
+    c, d = closest_body_points(p[idx], collider)
     hit = (d < clearance) & (np.abs(d) > 1e-9)
     outward = (p[idx][hit] - c[hit]) / d[hit, None]  # the sign turns inside offsets outward
     out = p.copy()
@@ -94,11 +88,12 @@ def _mirrored(moved: wp.array(dtype=wp.vec3), mirror: wp.array(dtype=wp.int32), 
 
 
 def _jacobi(x: np.ndarray, edges: np.ndarray, rest: np.ndarray, movable: np.ndarray | None, collider: BodyMesh,
-            mirror: np.ndarray, iterations: int, show_progress: bool = False) -> np.ndarray:
+            mirror: np.ndarray, iterations: int, snug: np.ndarray, show_progress: bool = False) -> np.ndarray:
     """``iterations`` rounds of edge-length projection, collisions and mirroring on ``x``.
 
-    The edge projections run as Warp kernels; collisions every ``COLLIDE_EVERY`` rounds. With
-    ``movable`` (a boolean mask) only those vertices move, along the edges that touch them.
+    The edge projections run as Warp kernels; collisions every ``COLLIDE_EVERY`` rounds, when the
+    ``snug`` vertices are also drawn toward the body. With ``movable`` (a boolean mask) only those
+    vertices move, along the edges that touch them.
     """
     if movable is not None:
         keep = movable[edges[:, 0]] | movable[edges[:, 1]]
@@ -130,19 +125,28 @@ def _jacobi(x: np.ndarray, edges: np.ndarray, rest: np.ndarray, movable: np.ndar
                 near = everyone[dist < NEAR]
             else:
                 x, _ = push_out(x, collider, only=near)
+            if len(snug):
+                c, d = closest_body_points(x[snug], collider)
+                far = d > SNUG_DISTANCE
+                pull = SNUG_PULL * (d[far] - SNUG_DISTANCE) / d[far]
+                x[snug[far]] += pull[:, None] * (c[far] - x[snug[far]])
             state = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
     return state.numpy().astype(np.float64)
 
 
 def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.ndarray, faces: np.ndarray, collider: BodyMesh,
-          iterations: int = ITERATIONS, show_progress: bool = False) -> np.ndarray:
+          snug: np.ndarray | None = None, iterations: int = ITERATIONS, show_progress: bool = False) -> np.ndarray:
     """Vertices settled so edges take their ``rest`` lengths, outside the body, mirror symmetric.
+
+    ``snug`` vertices (a neckline, a waistband) are drawn to within ``SNUG_DISTANCE`` of the
+    body, as a band's tension holds them there; the rest of the cloth hangs from them.
 
     Jacobi iterations converge slowly where the placement was far off (around seams that were
     pulled together); those patches, found by their misshapen triangles, get extra iterations of
     their own.
     """
-    x = _jacobi(np.asarray(vertices, dtype=np.float64).copy(), edges, rest, None, collider, mirror, iterations, show_progress)
+    snug = np.zeros(0, dtype=np.int64) if snug is None else np.asarray(snug, dtype=np.int64)
+    x = _jacobi(np.asarray(vertices, dtype=np.float64).copy(), edges, rest, None, collider, mirror, iterations, snug, show_progress)
     for _ in range(POLISH_ROUNDS):
         bad = triangle_angles(x, faces).min(axis=1) < POLISH_BELOW_DEG
         if not bad.any():
@@ -151,5 +155,5 @@ def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.
         movable[faces[bad].ravel()] = True
         for _ in range(POLISH_RINGS):  # grow the patch so the slack has somewhere to go
             movable[faces[movable[faces].any(axis=1)].ravel()] = True
-        x = _jacobi(x, edges, rest, movable, collider, mirror, POLISH_ITERATIONS)
+        x = _jacobi(x, edges, rest, movable, collider, mirror, POLISH_ITERATIONS, snug[movable[snug]])
     return push_out(x, collider)

@@ -16,7 +16,7 @@ import numpy as np
 
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.garments.relax import body_collider, push_out
-from tailor_warp.garments.skinning import closest_body_points, transfer_skin_weights
+from tailor_warp.garments.skinning import nearest_faces, transfer_skin_weights
 from tailor_warp.types import Body, Garment
 
 SETTLE_PASSES = 3
@@ -42,7 +42,7 @@ def retarget_points(points: np.ndarray, from_body: Body, to_body: Body) -> np.nd
     src = np.asarray(from_body.vertices, dtype=np.float64)
     dst = np.asarray(to_body.vertices, dtype=np.float64)
     faces = np.asarray(from_body.faces)
-    face, bary = closest_body_points(points, src, faces)
+    face, bary = nearest_faces(points, src, faces)
     anchor_src = np.einsum("nk,nkd->nd", bary, src[faces[face]])
     local = np.einsum("nij,nj->ni", face_frames(src, faces)[face], np.asarray(points) - anchor_src)
     anchor_dst = np.einsum("nk,nkd->nd", bary, dst[faces[face]])

@@ -17,7 +17,7 @@ INFLUENCES = 4
 SMOOTHING_PASSES = 3
 
 
-def closest_body_points(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def nearest_faces(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(face index, barycentric coordinates) of the nearest surface point for each of ``points``."""
     import igl
 
@@ -44,7 +44,7 @@ def transfer_skin_weights(points: np.ndarray, faces: np.ndarray, body: Body) -> 
     dense = np.zeros((len(body.vertices), joints_count))
     rows = np.repeat(np.arange(len(body.vertices)), body.skin_joints.shape[1])
     np.add.at(dense, (rows, body.skin_joints.ravel()), body.skin_weights.ravel())
-    face, bary = closest_body_points(points, np.asarray(body.vertices, dtype=np.float64), np.asarray(body.faces))
+    face, bary = nearest_faces(points, np.asarray(body.vertices, dtype=np.float64), np.asarray(body.faces))
     weights = np.einsum("nk,nkj->nj", bary, dense[body.faces[face]])
     edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     n = len(points)
