@@ -11,6 +11,7 @@ BENCHMARKS: dict[str, str] = {
     "body": "tailor_warp.bench.body",
     "fit": "tailor_warp.bench.fit",
     "sim": "tailor_warp.bench.sim",
+    "garments": "tailor_warp.garments.benchmark",
 }
 
 
