@@ -9,6 +9,7 @@ import json
 # benchmark name -> module exposing add_arguments(parser) and measure(args) -> dict | list[dict]
 BENCHMARKS: dict[str, str] = {
     "body": "tailor_warp.bench.body",
+    "njf": "tailor_warp.bench.njf",
     "fit": "tailor_warp.bench.fit",
     "sim": "tailor_warp.bench.sim",
     "garments": "tailor_warp.garments.benchmark",
