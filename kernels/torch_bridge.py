@@ -310,8 +310,11 @@ def blocking_loss(points: torch.Tensor, cylinders: Cylinders) -> torch.Tensor:
     p = _loss_points(points, _warp_device(points), "points")
     if len(cylinders) == 0:
         return p.sum() * 0.0
-    as_tensor = lambda a: torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32, device=p.device)  # noqa: E731
-    return _BlockingLoss.apply(p, as_tensor(cylinders.ends), as_tensor(cylinders.directions), as_tensor(cylinders.radii))
+    ends, directions, radii = (
+        torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32, device=p.device)
+        for a in (cylinders.ends, cylinders.directions, cylinders.radii)
+    )
+    return _BlockingLoss.apply(p, ends, directions, radii)
 
 
 class _SymmetryLoss(torch.autograd.Function):
