@@ -97,6 +97,9 @@ def test_pattern_rejects_open_or_clockwise_outlines():
         Panel("p", [line("a", (0, 0), (1, 0)), line("b", (1, 0), (1, 1)), line("c", (1, 1.5), (0, 0))], Placement("torso"))
     with pytest.raises(InvalidParameterError, match="clockwise"):
         Panel("p", [line("a", (0, 0), (0, 1)), line("b", (0, 1), (1, 0)), line("c", (1, 0), (0, 0))], Placement("torso"))
+    bow_tie = [(0, 0), (1, 0), (0.2, 1), (0.2, -0.5), (0.6, -0.5), (0, 1)]  # counter-clockwise overall, but crossing
+    with pytest.raises(InvalidParameterError, match="crosses itself"):
+        Panel("p", [line(f"e{k}", bow_tie[k], bow_tie[(k + 1) % 6]) for k in range(6)], Placement("torso"))
 
 
 # ----------------------------------------------------------------------------- acceptance checks

@@ -214,7 +214,8 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
             curve("outseam", (0.5 * w_hem, v(hem_y)), (0.5 * w_leg, v(crotch_y)), (outer_hip, v(hip_y)), (outer_top, 0.0)),
             line("waist", (outer_top, 0.0), (inner, 0.0)),
             curve("crotch", (inner, 0.0), (inner, v(hip_y)), (inner - 0.2 * ext, v(crotch_y)), (cx, v(crotch_y))),
-            curve("inseam", (cx, v(crotch_y)), (-0.5 * w_leg, v(crotch_y) - 0.08), (-0.5 * w_hem, v(hem_y))),
+            # the inseam leaves the crotch point curving down: its control lies 40 % of the way to the hem
+            curve("inseam", (cx, v(crotch_y)), (-0.5 * w_leg, v(crotch_y + 0.4 * (hem_y - crotch_y))), (-0.5 * w_hem, v(hem_y))),
         ]
 
     front_share, back_share = 0.45, 0.55

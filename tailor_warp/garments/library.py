@@ -109,11 +109,11 @@ def find_template(name: str, library_dirs=()) -> TemplateInfo:
 
 def add_to_library(folder: Path | str, info: TemplateInfo) -> Path:
     """Add (or replace) ``info`` in the library ``folder``'s manifest, creating it; returns the manifest."""
+    if not info.name:
+        raise InvalidParameterError("template name is empty: expected a name such as 'my_jacket'")
     folder = ensure_writable_dir(Path(folder))
     entries = read_manifest(folder) if (folder / MANIFEST).is_file() else []
     if any(e.name == info.name for e in entries):
         log.warning("replacing template %r in %s", info.name, folder)
     entries = [e for e in entries if e.name != info.name] + [info]
-    if not info.name:
-        raise InvalidParameterError("template name is empty: expected a name such as 'my_jacket'")
     return write_json_atomic(folder / MANIFEST, {"version": MANIFEST_VERSION, "templates": [e.to_dict() for e in entries]})

@@ -128,6 +128,8 @@ class Panel:
                 raise InvalidParameterError(f"panel {self.name!r}: fold edge {self.fold!r} does not lie on u = 0")
         if self.signed_area() <= 0:
             raise InvalidParameterError(f"panel {self.name!r} outline is clockwise or empty: expected counter-clockwise")
+        if _self_intersects(np.concatenate([e.dense()[:-1:8] for e in self.edges])):
+            raise InvalidParameterError(f"panel {self.name!r} outline crosses itself: expected a simple closed outline")
 
     def edge(self, name: str) -> Edge:
         for e in self.edges:
@@ -191,6 +193,25 @@ class Pattern:
                 ref = (p.name, e.name)
                 if e.name != p.fold and ref not in used and ref not in self.boundaries:
                     raise InvalidParameterError(f"pattern {self.name!r}: edge {ref} is neither sewn nor labelled open")
+
+
+def _self_intersects(ring: np.ndarray) -> bool:
+    """Whether any two non-adjacent segments of the closed polyline ``ring`` cross."""
+    a, b = ring, np.roll(ring, -1, axis=0)
+    d = b - a
+
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    ab = a[None, :, :] - a[:, None, :]  # from segment i's start to segment j's start
+    denom = cross(d[:, None, :], d[None, :, :])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross(ab, d[None, :, :]) / denom
+        u = cross(ab, d[:, None, :]) / denom
+    n = len(ring)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    apart = (np.abs(i - j) > 1) & (np.abs(i - j) < n - 1)
+    return bool((apart & (denom != 0) & (t > 0) & (t < 1) & (u > 0) & (u < 1)).any())
 
 
 def line(name: str, a, b) -> Edge:

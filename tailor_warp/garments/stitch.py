@@ -34,6 +34,7 @@ class Piece:
     edges: dict[str, np.ndarray]  # edge name -> vertex indices along the edge
     mirror: np.ndarray  # (N,) index of the mirror vertex in the mirror piece (or in this piece)
     mirror_piece: str
+    clockwise: set[str]  # edges whose vertex order runs clockwise seen from outside (mirror images)
 
 
 @dataclass
@@ -45,7 +46,6 @@ class StitchedMesh:
     pattern_uv: np.ndarray  # (T, 2) meters, one per piece vertex
     uv_faces: np.ndarray  # (F, 3) into pattern_uv
     piece_of_uv: np.ndarray  # (T,) piece index of every uv point
-    weld: np.ndarray  # (T,) vertex index of every uv point
     panels: list[str]
     panel_of_face: np.ndarray
     boundaries: dict[str, list[np.ndarray]]
@@ -83,8 +83,9 @@ def _pieces(pattern: Pattern, sizes: Sizes, h: float) -> list[Piece]:
         if panel.fold is None:
             n = len(uv)
             ident = np.arange(n)
-            pieces.append(Piece(f"{panel.name}_left", uv, points, faces, runs, ident, f"{panel.name}_right"))
-            pieces.append(Piece(f"{panel.name}_right", uv * [-1.0, 1.0], points * MIRROR, faces[:, ::-1].copy(), dict(runs), ident, f"{panel.name}_left"))
+            pieces.append(Piece(f"{panel.name}_left", uv, points, faces, runs, ident, f"{panel.name}_right", set()))
+            pieces.append(Piece(f"{panel.name}_right", uv * [-1.0, 1.0], points * MIRROR, faces[:, ::-1].copy(), dict(runs), ident,
+                                f"{panel.name}_left", set(runs)))
             continue
         fold = runs[panel.fold]
         points[fold, 0] = 0.0
@@ -103,7 +104,8 @@ def _pieces(pattern: Pattern, sizes: Sizes, h: float) -> list[Piece]:
                 edges[f"{name}_left"] = run
                 edges[f"{name}_right"] = twin[run]
         mirror = np.concatenate([twin, np.flatnonzero(~on_fold)])
-        pieces.append(Piece(panel.name, all_uv, all_points, all_faces, edges, mirror, panel.name))
+        clockwise = {name for name in edges if name.endswith("_right")}
+        pieces.append(Piece(panel.name, all_uv, all_points, all_faces, edges, mirror, panel.name, clockwise))
     return pieces
 
 
@@ -134,6 +136,9 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
         piece = pieces[index[ref[0]]]
         return offsets[index[ref[0]]] + piece.edges[ref[1]]
 
+    def clockwise(ref: tuple[str, str]) -> bool:
+        return ref[1] in pieces[index[ref[0]]].clockwise
+
     parent = np.arange(total)
     for seam in pattern.seams:
         a_left, a_right = _sides(pattern, seam.a)
@@ -143,8 +148,9 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
             ia, ib = run(ra), run(rb)
             if len(ia) != len(ib):
                 raise InvalidMeshError(f"pattern {pattern.name!r}: seam {ra} / {rb} has {len(ia)} and {len(ib)} vertices")
-            # sew in whichever direction brings the two edges closest on the body
-            if np.linalg.norm(points[ia] - points[ib], axis=1).sum() > np.linalg.norm(points[ia] - points[ib[::-1]], axis=1).sum():
+            # both pieces face outward, so a seam runs one way along one piece and the other way
+            # along the other, like the two half-edges of a mesh edge
+            if clockwise(ra) == clockwise(rb):
                 ib = ib[::-1]
             for i, j in zip(ia.tolist(), ib.tolist()):
                 ri, rj = _find(parent, i), _find(parent, j)
@@ -177,7 +183,7 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
             for a, b in zip(ids[:-1].tolist(), ids[1:].tolist()):
                 labels[(min(a, b), max(a, b))] = name
     boundaries = _labelled_loops(faces, labels, pattern.name)
-    return StitchedMesh(vertices, faces.astype(np.int32), pattern_uv, uv_faces.astype(np.int32), piece_of_uv, weld,
+    return StitchedMesh(vertices, faces.astype(np.int32), pattern_uv, uv_faces.astype(np.int32), piece_of_uv,
                         [p.name for p in pieces], panel_of_face.astype(np.int32), boundaries, mirror.astype(np.int32), rest, edges)
 
 
