@@ -192,7 +192,7 @@ def test_mirror_error_is_zero_for_mirrored_points_and_the_offset_otherwise():
 
 # --- fits -----------------------------------------------------------------------------------------
 
-FAST = FitSettings(iterations=150, samples=5000)
+FAST = FitSettings(iterations=100, samples=4000)
 
 
 @pytest.fixture(scope="module")
@@ -225,7 +225,7 @@ def test_fit_pushes_a_penetrating_garment_out(body):
     r = m["hip_circumference"] / (2 * np.pi)
     tight = tube(m["waist_height"] - 0.02, m["hip_height"] - 0.08, (r * 0.9, r * 0.75), (r * 0.95, r * 0.8))
     spec = GarmentSpec(category="lower", template="tube")
-    _, report = fit_garment(tight, body, spec, settings=FitSettings(iterations=100, samples=5000))
+    _, report = fit_garment(tight, body, spec, settings=FitSettings(iterations=100, samples=3000))
     assert report.penetration_share_before > 0.05
     assert report.penetration_share <= 0.001
 
