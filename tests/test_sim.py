@@ -50,7 +50,7 @@ def failed_names(result, garment: str = "hood") -> set[str]:
 # --- fabrics -------------------------------------------------------------------------------------
 
 def test_fabric_presets_are_physical_and_map_to_the_isotropic_modulus():
-    assert set(FABRICS) == {"cotton", "denim", "silk", "knit", "leather", "wool"}
+    assert {"cotton", "denim", "silk", "knit", "leather", "wool"} <= set(FABRICS)
     for fab in FABRICS.values():
         assert 0.03 < fab.density < 1.5 and fab.stretch > fab.shear > 0 and 0 < fab.friction < 1
         p = newton_cloth_params(fab, 0.01)

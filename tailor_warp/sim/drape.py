@@ -260,7 +260,9 @@ def _solver(model, settings: DrapeSettings):
     import newton
 
     if settings.solver == "style3d":
-        solver = newton.solvers.SolverStyle3D(model, config=newton.solvers.SolverStyle3D.Config(iterations=settings.iterations))
+        # Style3D prints its precompute timing on stdout; keep stdout for our --json output
+        with contextlib.redirect_stdout(sys.stderr):
+            solver = newton.solvers.SolverStyle3D(model, config=newton.solvers.SolverStyle3D.Config(iterations=settings.iterations))
         if settings.self_contact:
             solver.collision.radius = settings.self_contact_margin
         else:

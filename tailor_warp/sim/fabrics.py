@@ -73,9 +73,15 @@ FABRICS: dict[str, Fabric] = {
     "knit": Fabric("knit", density=0.18, stretch=5.0e2, shear=30.0, bend=5.0e-6, damping=2.0, friction=0.6, thickness=0.6e-3),
     # 1 mm garment leather, ~0.85 g/cm^3 -> 0.85 kg/m^2; KES B ~ 20 gf cm^2/cm
     "leather": Fabric("leather", density=0.85, stretch=4.0e4, shear=1.0e3, bend=2.0e-3, damping=20.0, friction=0.5, thickness=1.2e-3),
+    # sheer chiffon (silk or polyester), 30-50 g/m^2; drapes like silk, lighter still
+    "chiffon": Fabric("chiffon", density=0.04, stretch=1.5e3, shear=15.0, bend=1.0e-6, damping=1.0, friction=0.25, thickness=0.1e-3),
+    # polyester fleece, 200-300 g/m^2: a knit base under a lofty pile, thick and soft to bend
+    "fleece": Fabric("fleece", density=0.25, stretch=8.0e2, shear=40.0, bend=3.0e-5, damping=3.0, friction=0.6, thickness=2.5e-3),
     # worsted suiting, 250-300 g/m^2; KES B ~ 0.15 gf cm^2/cm, G ~ 0.8 gf/(cm deg)
     "wool": Fabric("wool", density=0.27, stretch=8.0e3, shear=45.0, bend=1.5e-5, damping=5.0, friction=0.5, thickness=0.6e-3),
 }
+# the garment templates name the knit by its construction: single jersey is our "knit" preset
+FABRICS["jersey"] = Fabric("jersey", **{k: v for k, v in FABRICS["knit"].to_dict().items() if k != "name"})
 
 
 def fabric_named(name: str) -> Fabric:

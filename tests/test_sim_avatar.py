@@ -1,0 +1,117 @@
+"""simcheck on real avatars: relaxed templates on three Anny bodies are READY; drape.usda validates
+and plays back exactly the simulated frames; the CLI's exit codes.
+
+The garments are built at 2 cm edge length (about 2k particles) and draped 30 frames (0.5 s:
+gravity ramps over 15 frames and a relaxed template settles within the rest) to keep the file
+near a minute on CPU; the full-resolution 2 s drape of the same three is marked slow.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tailor_warp.sim import READY, DrapeSettings, simcheck, simcheck_avatar
+from tailor_warp.spec import BodySpec
+
+BODIES = {
+    "tshirt": BodySpec(),
+    "tanktop": BodySpec(phenotypes={"gender": 0.0, "weight": 0.7}),
+    "longsleeve": BodySpec(phenotypes={"gender": 1.0, "weight": 0.3}, height_cm=185.0),
+}
+
+
+@pytest.fixture(scope="module")
+def outfits():
+    from tailor_warp.body import build_body
+    from tailor_warp.garments import build_garment
+
+    built = {}
+    for template, spec in BODIES.items():
+        body = build_body(spec)
+        built[template] = (body, build_garment(template, body, edge_length=0.02))
+    return built
+
+
+@pytest.mark.parametrize("template", list(BODIES))
+def test_relaxed_template_is_ready(outfits, template):
+    body, garment = outfits[template]
+    result = simcheck(body, [garment], settings=DrapeSettings(frames=30), progress=False)
+    assert result.report.verdict == READY, result.report.failures()
+    g = result.report.garments[0]
+    assert g.check("body_crossings").value <= 5 and g.check("peak_strain").value < 0.1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("template", list(BODIES))
+def test_relaxed_template_is_ready_at_full_resolution(template):
+    from tailor_warp.body import build_body
+    from tailor_warp.garments import build_garment
+
+    body = build_body(BODIES[template])
+    result = simcheck(body, [build_garment(template, body)], progress=False)
+    assert result.report.verdict == READY, result.report.failures()
+
+
+@pytest.fixture(scope="module")
+def avatar(outfits, tmp_path_factory):
+    from tailor_warp.body import write_avatar
+    from tailor_warp.garments import write_garment_layer
+
+    body, garment = outfits["tshirt"]
+    path = write_avatar(tmp_path_factory.mktemp("avatar"), body)
+    write_garment_layer(path, garment)
+    return path
+
+
+def test_drape_layer_validates_and_plays_back_the_frames(avatar):
+    from pxr import Sdf, Usd, UsdGeom
+
+    from tailor_warp.usd.drape import STRAIN_PRIMVAR
+    from tailor_warp.usd.stage import validation_errors
+
+    result = simcheck_avatar(avatar, settings=DrapeSettings(frames=8), progress=False)
+    drape = avatar.parent / "drape.usda"
+    assert validation_errors(drape) == [] and validation_errors(avatar) == []
+    root = Sdf.Layer.FindOrOpen(str(avatar))
+    assert list(root.subLayerPaths)[0] == "./drape.usda"  # strongest
+    stage = Usd.Stage.Open(str(avatar))
+    assert (stage.GetStartTimeCode(), stage.GetEndTimeCode(), stage.GetTimeCodesPerSecond()) == (0, 8, 60)
+    (name, frames), = result.positions.items()
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath(f"/Avatar/Garments/{name}"))
+    for t in (0, 3, 8):
+        assert np.array_equal(np.asarray(mesh.GetPointsAttr().Get(t)), frames[t])
+    assert not np.array_equal(frames[8], frames[0])  # it did move, so playback shows something
+    strain = np.asarray(UsdGeom.PrimvarsAPI(mesh).GetPrimvar(STRAIN_PRIMVAR).Get())
+    assert strain.shape == (frames.shape[1],) and np.allclose(strain, result.vertex_strain[name], atol=1e-6)
+    report = json.loads((avatar.parent / "report.json").read_text())
+    assert report["simcheck"]["verdict"] == result.report.verdict and report["simcheck"]["frames"] == 8
+
+
+def test_cli_exit_codes(avatar, tmp_path, capsys):
+    from tailor_warp.cli import main
+
+    code = main(["simcheck", str(avatar), "--json", "--frames", "4", "--no-write"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == (0 if report["verdict"] == READY else 3)
+    main(["simcheck", str(avatar), "--json", "--frames", "2", "--no-write", "--fabric", "denim"])
+    assert json.loads(capsys.readouterr().out)["garments"][0]["fabric"] == "denim"
+    assert main(["simcheck", str(tmp_path / "missing.usda")]) == 2
+    assert main(["simcheck", str(avatar), "--fabric", "tweed"]) == 2
+    assert "tweed" in capsys.readouterr().err
+
+
+def test_not_ready_exit_code_three(outfits, tmp_path, capsys):
+    from tailor_warp.body import write_avatar
+    from tailor_warp.cli import main
+    from tailor_warp.garments import write_garment_layer
+
+    body, garment = outfits["tanktop"]
+    path = write_avatar(tmp_path, body)
+    write_garment_layer(path, replace(garment, vertices=garment.vertices * np.array([0.85, 1.0, 0.85])))  # 15 % too small
+    assert main(["simcheck", str(path), "--frames", "3", "--no-write", "--json"]) == 3
+    failures = json.loads(capsys.readouterr().out)["failures"]
+    assert any("rest_penetration_depth" in line for line in failures)
