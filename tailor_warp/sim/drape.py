@@ -45,8 +45,9 @@ def _scale_velocities(qd: wp.array(dtype=wp.vec3), factor: float):
 
 @dataclass(frozen=True)
 class DrapeSettings:
-    """How the drape is simulated. Defaults give a 2 s drape that settles on CPU in about a minute
-    for a 10k-particle garment (see ``tailor bench sim``); every value is a solver argument."""
+    """How the drape is simulated (every value is a solver argument). ``tailor bench sim`` prints
+    what the defaults cost: on a shared 2-core CPU about 0.65 s per frame for 4.3k particles and
+    1.3 s for 8.6k, more than half of it Style3D's self-contact."""
 
     frames: int = 120  # 2 s at 60 fps: enough for a relaxed garment to fall onto the body and settle
     fps: float = 60.0
@@ -75,12 +76,13 @@ class DrapeSettings:
     contact_ke: float = 1.0e4
     contact_kd: float = 1.0e-2
     self_contact: bool = True
-    # self-contact interaction distance [m] (cloth thickness scale) and extra detection reach
+    # self-contact distance [m] (Style3D's collision radius; VBD's interaction margin), and VBD's
+    # extra detection reach
     self_contact_margin: float = 0.003
     self_contact_gap: float = 0.002
-    # self-contact detection once per substep (before the solver's initial guess) or twice (also
-    # after it, Newton's default): once halves the detection cost, and with a substep's motion of
-    # a few mm against a 4 mm query radius the truncation bounds still hold
+    # VBD only: self-contact detection once per substep (before the solver's initial guess) or
+    # twice (also after it, Newton's default); once halves the detection cost, and a substep's
+    # motion of a few mm stays inside the query radius the truncation bounds assume
     self_contact_detections: int = 1
     # stop when a particle moves faster than this [m/s]: falling 2 s reaches 20 m/s, nothing in a
     # drape on a standing body should come near it

@@ -21,7 +21,13 @@ values, not measurements of one bolt of cloth:
   (forearm skin against fabrics: roughly 0.2 for smooth silk to 0.6 for napped or knitted cloth).
 - ``thickness`` [m]: typical caliper of the fabric; it sets the collision radius of its particles.
 
-Mapping onto Newton (``ModelBuilder.add_cloth_mesh``): VBD's triangle is an isotropic stable
+Mapping onto Newton's Style3D solver (the default, ``newton.solvers.style3d.add_cloth_mesh``): its
+anisotropic membrane takes ``tri_aniso_ke = (stretch, stretch, shear)`` [N/m] along the grain
+(weft, warp) and in shear, so all three preset values enter directly; ``edge_aniso_ke`` takes the
+bending rigidity ``bend`` [N m] (Style3D's bending uses the cotangent-weighted discrete shell,
+already normalised by the mesh), ``tri_kd`` the damping and ``density`` the areal mass.
+
+Mapping onto Newton's VBD (``ModelBuilder.add_cloth_mesh``): VBD's triangle is an isotropic stable
 Neo-Hookean membrane whose ``tri_ke`` and ``tri_ka`` are the 2D Lamé parameters mu and lambda
 [N/m]. An isotropic plane-stress sheet of Young's modulus ``stretch`` and Poisson ratio nu has
 ``mu = stretch / (2 (1 + nu))`` and ``lambda = stretch nu / (1 - nu^2)``; we take nu = 0.3. The

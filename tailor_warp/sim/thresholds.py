@@ -62,10 +62,10 @@ class Thresholds:
     # multi-panel garments; a fitted single-layer garment should keep almost none
     self_intersections: int = 300
     # principal stretch - 1 of the worst triangle, and of the 95th percentile, after the drape.
-    # Fabric under its own weight strains well under 1 %; what remains is VBD's unconverged
-    # Gauss-Seidel sag (see DrapeSettings.substeps) plus local pinching at contacts. A triangle
-    # stretched 50 % is a snag (caught on the body), 15 % across 5 % of the garment is a garment
-    # too small for its body.
+    # Fabric under its own weight strains well under 1 % (relaxed templates measure < 1 % peak
+    # under Style3D); a VBD drape adds its unconverged Gauss-Seidel sag (DrapeSettings.substeps).
+    # A triangle stretched 50 % is a snag (caught on the body), 15 % across 5 % of the garment is
+    # a garment too small for its body.
     peak_strain: float = 0.5
     strain_p95: float = 0.15
     # how far the drape moved the design [m]: a fitted garment should fall onto the body by about
