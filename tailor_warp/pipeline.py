@@ -105,14 +105,14 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
         _cached(cache_dir, f"fit:{g.template}", key, _fit(g, garment, body, fit_settings, settings), settings, hits)
         for g, garment, key in zip(spec.garments, garments, fit_keys)
     ])
-    fitted = [garment for garment, _ in fits]
+    fitted, layering = stage("layering", lambda: _layered(spec.garments, [garment for garment, _ in fits], settings))
 
     sim_key = {"fits": fit_keys, "materials": [g.material for g in spec.garments], "frames": settings.sim_frames,
-               "code": source_digest("tailor_warp.sim")}
+               "code": source_digest("tailor_warp.sim", "tailor_warp.layering")}
     sim = stage("simcheck", lambda: _cached(cache_dir, "simcheck", sim_key, _simcheck(fitted, body, settings), settings, hits))
 
-    summary = stage("usd", lambda: _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], sim, settings,
-                                                 seconds, hits, warnings))
+    summary = stage("usd", lambda: _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], layering, sim,
+                                                 settings, seconds, hits, warnings))
     log.info("%s: %s -> %s", sim.report.verdict, spec.prompt or "(spec)", out_dir / "avatar.usda")
     for failure in sim.report.failures():
         log.warning("simcheck: %s", failure)
@@ -202,6 +202,19 @@ def _fit(garment_spec: GarmentSpec, garment, body, fit_settings, settings: Gener
     return run
 
 
+def _layered(specs: list[GarmentSpec], garments: list, settings: GenerateSettings) -> tuple[list, list[dict]]:
+    """The garments with the top moved outside the bottom where they overlap (worn untucked)."""
+    from tailor_warp.layering import outer_over_inner
+
+    categories = [g.category for g in specs]
+    if "upper" not in categories or "lower" not in categories:
+        return garments, []
+    top, bottom = categories.index("upper"), categories.index("lower")
+    garments = list(garments)
+    garments[top], report = outer_over_inner(garments[top], garments[bottom], device=settings.device)
+    return garments, [report.to_dict()]
+
+
 def _simcheck(garments, body, settings: GenerateSettings) -> Callable[[], Any]:
     def run():
         from tailor_warp.sim import DrapeSettings, simcheck
@@ -212,7 +225,8 @@ def _simcheck(garments, body, settings: GenerateSettings) -> Callable[[], Any]:
     return run
 
 
-def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, sim, settings: GenerateSettings,
+def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, layering: list[dict], sim,
+                  settings: GenerateSettings,
                   seconds: dict[str, float], hits: dict[str, bool], warnings: list[str]) -> dict[str, Any]:
     """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``."""
     from tailor_warp.body import write_avatar
@@ -250,6 +264,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
             "seconds": dict(seconds),
             "cached": dict(hits),
             "fit": {g.name: r for g, r in zip(garments, fit_reports)},
+            "layering": layering,
             "simcheck": sim.report.to_dict(),
             "versions": {"tailor-warp": __version__, **package_versions()},
         }

@@ -72,7 +72,8 @@ def test_report_holds_spec_timings_metrics_and_versions(first):
     report = json.loads((out / "report.json").read_text())
     assert report == json.loads(json.dumps(summary))
     assert AvatarSpec.from_dict(report["spec"]).garments[1].template == "trousers"
-    assert set(report["seconds"]) >= {"parse", "body", "garments", "fit", "simcheck", "usd"}
+    assert set(report["seconds"]) >= {"parse", "body", "garments", "fit", "layering", "simcheck", "usd"}
+    assert report["layering"][0]["outer"] == "tshirt" and report["layering"][0]["min_clearance"] > 0
     assert set(report["fit"]) == {"tshirt", "trousers"}
     assert report["simcheck"]["verdict"] in ("READY", "NOT READY")
     assert report["ready"] == (report["simcheck"]["verdict"] == "READY")
