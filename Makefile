@@ -27,7 +27,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: install
-	$(BIN)/tailor body -o $(DEMO_OUT)/avatar.usda
+	$(BIN)/tailor generate -o $(DEMO_OUT)
 
 # pytest exits 5 when it collected no test; that is a broken suite, not a pass. The pytest script
 # (not `python -m pytest`) keeps the checkout root off sys.path: its kernels/ folder would shadow

@@ -13,6 +13,7 @@ BENCHMARKS: dict[str, str] = {
     "fit": "tailor_warp.bench.fit",
     "sim": "tailor_warp.bench.sim",
     "garments": "tailor_warp.garments.benchmark",
+    "generate": "tailor_warp.bench.generate",
 }
 
 
