@@ -32,6 +32,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+def assignment(text: str) -> tuple[str, str]:
+    """An argparse ``type`` for ``NAME=VALUE`` options (``--param gender=0.2``)."""
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=VALUE")
+    return name.strip(), value.strip()
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, but usage errors are one line on stderr with exit code 2, like our own errors."""
 

@@ -21,9 +21,14 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from tailor_warp.atomic import atomic_path, ensure_writable_dir
+from tailor_warp.atomic import ensure_writable_dir
 from tailor_warp.devices import resolve_device
-from tailor_warp.errors import InvalidMeshError, InvalidParameterError, unknown_name_error
+from tailor_warp.errors import (
+    InvalidMeshError,
+    InvalidParameterError,
+    unknown_name_error,
+)
+from tailor_warp.images import write_png
 from tailor_warp.types import Body, Garment
 
 # view name -> (direction from the subject toward the camera, the image's up direction)
@@ -264,21 +269,6 @@ def contact_sheet(images: list[np.ndarray], gap: int = 8) -> np.ndarray:
         sheet[gap : gap + image.shape[0], x : x + image.shape[1]] = image
         x += image.shape[1] + gap
     return sheet
-
-
-def write_png(path: Path | str, image: np.ndarray) -> Path:
-    """Write an (H, W, 3) uint8 image as PNG with OpenImageIO, atomically."""
-    import OpenImageIO as oiio
-
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        out = oiio.ImageOutput.create(str(tmp))
-        if out is None:
-            raise RuntimeError(f"OpenImageIO cannot write PNG files: {oiio.geterror()}")
-        spec = oiio.ImageSpec(image.shape[1], image.shape[0], 3, oiio.UINT8)
-        if not (out.open(str(tmp), spec) and out.write_image(np.ascontiguousarray(image)) and out.close()):
-            raise RuntimeError(f"writing {path} failed: {out.geterror()}")
-    return path
 
 
 def mesh_bounds(meshes: list[PreviewMesh]) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 
 from tailor_warp.body import arms_down_pose, build_body, pose_body, pose_skeleton, skin_points
 from tailor_warp.body.human import anny_age
-from tailor_warp.body.measurements import MeshEdges, section_loops, torso_loop
+from tailor_warp.body.measurements import MeshEdges, section_loops
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.spec import BodySpec
 

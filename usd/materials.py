@@ -13,30 +13,16 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, Usd, UsdShade
 
-from tailor_warp.atomic import atomic_path
 from tailor_warp.errors import InvalidParameterError
+from tailor_warp.images import write_png
 
 
 def write_albedo_png(path: Path | str, rgb_image: np.ndarray) -> Path:
     """Write an (H, W, 3) sRGB image with values in [0, 1] as an 8-bit PNG at ``path``, atomically."""
-    import OpenImageIO as oiio
-
     image = np.asarray(rgb_image, dtype=np.float32)
     if image.ndim != 3 or image.shape[2] != 3 or not np.isfinite(image).all():
         raise InvalidParameterError(f"albedo image has shape {image.shape}: expected finite (H, W, 3) RGB values")
-    pixels = np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        out = oiio.ImageOutput.create(str(tmp))
-        if out is None:
-            raise OSError(f"OpenImageIO cannot write {str(path)!r}: {oiio.geterror()}")
-        spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], 3, oiio.UINT8)
-        spec.attribute("oiio:ColorSpace", "sRGB")
-        ok = out.open(str(tmp), spec) and out.write_image(pixels)
-        out.close()
-        if not ok:
-            raise OSError(f"OpenImageIO could not write {str(path)!r}: {out.geterror()}")
-    return path
+    return write_png(path, np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8))
 
 
 def define_preview_material(

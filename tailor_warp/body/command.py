@@ -10,23 +10,17 @@ from __future__ import annotations
 import argparse
 import logging
 
+from tailor_warp.cli import assignment
 from tailor_warp.errors import InvalidParameterError
 
 log = logging.getLogger(__name__)
 
 
-def _assignment(text: str) -> tuple[str, str]:
-    name, sep, value = text.partition("=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=VALUE")
-    return name.strip(), value.strip()
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--param", action="append", default=[], type=_assignment, metavar="NAME=VALUE",
+    parser.add_argument("--param", action="append", default=[], type=assignment, metavar="NAME=VALUE",
                         help="Anny phenotype in [0, 1]: gender (0 male, 1 female), age, muscle, weight, height, "
                              "proportions, cupsize, firmness, african, asian, caucasian")
-    parser.add_argument("--local", action="append", default=[], type=_assignment, metavar="NAME=VALUE",
+    parser.add_argument("--local", action="append", default=[], type=assignment, metavar="NAME=VALUE",
                         help="Anny local change in [-1, 1], e.g. 'breast-volume-vert-up=0.3'")
     parser.add_argument("--age", type=float, metavar="YEARS", help="age in years (overrides --param age)")
     parser.add_argument("--height-cm", type=float, metavar="CM", help="standing height in cm (overrides --param height)")

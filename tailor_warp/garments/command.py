@@ -18,16 +18,11 @@ import logging
 import os
 from pathlib import Path
 
+from tailor_warp.cli import assignment
+
 log = logging.getLogger(__name__)
 
 DEFAULT_LIBRARY = Path(os.environ.get("XDG_DATA_HOME", Path.home() / ".local" / "share")) / "tailor-warp" / "templates"
-
-
-def _assignment(text: str) -> tuple[str, str]:
-    name, sep, value = text.partition("=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=VALUE")
-    return name.strip(), value.strip()
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     build = sub.add_parser("build", help="build a template for an avatar's body and add it as a garment layer")
     build.add_argument("name", metavar="NAME", help="template name (see 'tailor templates list')")
     build.add_argument("--avatar", required=True, metavar="PATH", help="avatar.usda written by 'tailor body'")
-    build.add_argument("--param", action="append", default=[], type=_assignment, metavar="NAME=VALUE",
+    build.add_argument("--param", action="append", default=[], type=assignment, metavar="NAME=VALUE",
                        help="design parameter, e.g. ease=0.15, sleeve=elbow, length=knee, flare=1.8")
     build.add_argument("--library", action="append", default=[], metavar="DIR", help="a user template library (repeatable)")
     build.add_argument("--id", metavar="ID", help="garment name in the avatar (default: the template name)")
