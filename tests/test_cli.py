@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from tailor_warp import __version__
+from tailor_warp.bench.command import BENCHMARKS
 from tailor_warp.cli import COMMANDS, main
 
 
@@ -45,3 +46,10 @@ def test_every_command_has_help(name):
     result = _tailor(name, "--help")
     assert result.returncode == 0, result.stderr
     assert "usage" in result.stdout
+
+
+@pytest.mark.parametrize("name", sorted(BENCHMARKS))
+def test_every_benchmark_has_help(name):
+    result = _tailor("bench", name, "--help")
+    assert result.returncode == 0, result.stderr
+    assert "--json" in result.stdout

@@ -18,12 +18,26 @@ BENCHMARKS: dict[str, str] = {
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    sub = parser.add_subparsers(dest="benchmark", metavar="NAME", required=True)
+    sub = parser.add_subparsers(dest="benchmark", metavar="NAME", required=True, parser_class=_lazy(type(parser)))
     for name, module in BENCHMARKS.items():
         bench = sub.add_parser(name, help=f"benchmark: {name}")
         bench.add_argument("--json", action="store_true", help="print one JSON object (or one per line for several sizes)")
         bench.set_defaults(_bench_module=module)
-        importlib.import_module(module).add_arguments(bench)
+
+
+def _lazy(base: type[argparse.ArgumentParser]) -> type[argparse.ArgumentParser]:
+    """A parser class that imports its benchmark's module (and adds its options) only when chosen,
+    so one benchmark's missing dependency does not break the others."""
+
+    class LazyBenchParser(base):  # type: ignore[misc, valid-type]
+        def parse_known_args(self, args=None, namespace=None):
+            module = self.get_default("_bench_module")
+            if module and not getattr(self, "_loaded", False):
+                self._loaded = True
+                importlib.import_module(module).add_arguments(self)
+            return super().parse_known_args(args, namespace)
+
+    return LazyBenchParser
 
 
 def run(args: argparse.Namespace) -> int:
