@@ -18,7 +18,7 @@ from tailor_warp.bench.sim import capsule_surface
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.sim import FABRICS, READY, DrapeSettings, fabric_named, simcheck
 from tailor_warp.sim.fabrics import POISSON_RATIO, newton_cloth_params
-from tailor_warp.sim.intersections import edge_crossings, unique_edges
+from tailor_warp.sim.intersections import edge_crossings, layer_crossings, unique_edges
 from tailor_warp.sim.metrics import triangle_strain
 from tailor_warp.types import Body, Garment, Skeleton
 
@@ -119,6 +119,20 @@ def test_edge_crossings_match_brute_force():
     assert np.array_equal(got, _brute_force_crossings(v, e, v, f, True))
 
 
+def test_layer_crossings_count_edges_through_any_other_garment():
+    rng = np.random.default_rng(5)
+    tube, tube_f = capsule_surface(0.1, 0.0, 0.4, 0.05, bottom=0.1)
+    tube = tube + rng.normal(scale=2e-3, size=tube.shape)
+    # two other "garments": a wider and a narrower tube, tilted so the first crosses each of them
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.5), -np.sin(0.5)], [0.0, np.sin(0.5), np.cos(0.5)]])
+    others = [(v @ tilt.T + [0.0, 0.05, 0.0], f) for v, f in (capsule_surface(r, 0.0, 0.4, 0.06, bottom=0.1) for r in (0.12, 0.08))]
+    e = unique_edges(tube_f)
+    per_mesh = sum(_brute_force_crossings(tube, e, v, f, False) for v, f in others)
+    expected = int(np.count_nonzero(per_mesh))
+    assert expected > 5 and layer_crossings(tube, tube_f, others) == expected
+    assert layer_crossings(tube, tube_f, []) == 0
+
+
 # --- READY and NOT READY -------------------------------------------------------------------------
 
 def test_relaxed_synthetic_garment_is_ready_and_settles_on_the_body():
@@ -131,6 +145,21 @@ def test_relaxed_synthetic_garment_is_ready_and_settles_on_the_body():
     # it fell the 1 cm gap less the particle radius onto the dome (1.45 m + 3 mm) and stayed
     assert top[0] == pytest.approx(1.46, abs=1e-4) and top[-1] == pytest.approx(1.453, abs=1.5e-3)
     assert json.loads(json.dumps(report.to_dict()))["verdict"] == READY
+
+
+def test_two_layers_drape_together_without_crossing():
+    inner = hood(name="inner")
+    v, f = capsule_surface(0.175, 0.3, 1.475, 0.02, bottom=1.0)  # 1.5 cm outside the inner layer
+    outer = replace(inner, name="outer", vertices=v, faces=f, panel_of_face=np.zeros(len(f), np.int32),
+                    mirror=-np.ones(len(v), np.int32), skin_joints=np.zeros((len(v), 1), np.int32), skin_weights=np.ones((len(v), 1), np.float32),
+                    uv_faces=np.zeros_like(f))
+    result = simcheck(synthetic_body(), [inner, outer], settings=FAST, progress=False)
+    for name in ("inner", "outer"):
+        g = result.report.garment(name)
+        assert g.check("layer_crossings").value == 0 and g.metrics["rest_layer_crossings"] == 0
+    # the outer layer came to rest on the inner one (its top 3 mm radius + 3 mm off the inner top)
+    assert result.positions["outer"][-1][:, 1].max() > result.positions["inner"][-1][:, 1].max() + 0.003
+    assert result.report.verdict == READY, result.report.failures()
 
 
 def test_garment_pushed_into_the_body_is_not_ready():

@@ -5,14 +5,17 @@ body of about the same size; the garment is a capsule-topped tube ("hood") aroun
 meshed to the requested particle count and started 1 cm off the body, so every frame has full
 body contact and self-contact work. The drape uses the default :class:`DrapeSettings` (Style3D,
 2 substeps x 4 iterations, self-contact on) and runs once untimed for a few frames first, so Warp's
-kernel compilation is not counted. Keys: particles, frames, seconds, ms_per_frame, device, body,
-solver (plus the 1-minute load average, since the CPU may be shared).
+kernel compilation is not counted. The drape runs all ``--frames`` (it does not stop once settled)
+and reports the frame it settled at. Keys: particles, frames, seconds, ms_per_frame, device, body,
+solver, settled_frame, plus cpu_seconds (this process's user + system time over the drape) and the
+1-minute load average, since the CPU may be shared and wall time alone then says little.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 from dataclasses import replace
 
 import numpy as np
@@ -94,6 +97,9 @@ def hood_for(vertices: np.ndarray, particles: int) -> tuple[np.ndarray, np.ndarr
     area = 2 * np.pi * radius * (top - bottom - radius) + 2 * np.pi * radius**2
     spacing = float(np.sqrt(area / particles * 2 / np.sqrt(3)))
     v, f = capsule_surface(radius, bottom - 1.0, top, spacing, bottom=bottom)
+    # the area estimate ignores the rounding of rings; one correction brings the count within ~1 %
+    spacing *= float(np.sqrt(len(v) / particles))
+    v, f = capsule_surface(radius, bottom - 1.0, top, spacing, bottom=bottom)
     v[:, [0, 2]] += centre
     return v, f
 
@@ -110,7 +116,7 @@ def measure(args: argparse.Namespace) -> list[dict]:
         body_name = f"synthetic capsule ({len(bv)} vertices)"
     else:
         bv, bf, body_name = _body()
-    settings = replace(DrapeSettings(solver=args.solver), frames=args.frames)
+    settings = replace(DrapeSettings(solver=args.solver), frames=args.frames, stop_when_settled=False)
     if args.solver == "vbd":
         settings = replace(settings, substeps=10, iterations=1)
     rows = []
@@ -118,7 +124,10 @@ def measure(args: argparse.Namespace) -> list[dict]:
         gv, gf = hood_for(bv, n)
         cloth = [Cloth("hood", gv, gf, fabric_named("cotton"))]
         drape(bv, bf, cloth, replace(settings, frames=2), device=device, progress=False)  # compile, warm caches
+        before = resource.getrusage(resource.RUSAGE_SELF)
         run = drape(bv, bf, cloth, settings, device=device, progress=False)
+        after = resource.getrusage(resource.RUSAGE_SELF)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         rows.append({
             "particles": len(gv),
             "frames": run.frames,
@@ -127,6 +136,8 @@ def measure(args: argparse.Namespace) -> list[dict]:
             "device": device,
             "body": body_name,
             "solver": settings.solver,
+            "settled_frame": run.settled_frame,
+            "cpu_seconds": round(cpu, 2),
             "load_average_1min": round(os.getloadavg()[0], 2),
         })
     return rows

@@ -12,7 +12,10 @@ All garments of an avatar go into one Newton model, so layered garments (a shirt
 jacket) collide with each other as well as with themselves and the body. The simulation records
 every frame's particle positions, speeds and kinetic energy; the checks (``metrics``) read them.
 It stops early, and says so, when positions turn NaN or any particle passes the explosion
-speed, because nothing after that point means anything.
+speed, because nothing after that point means anything. It also stops, by default, once every
+garment has held static equilibrium (GarmentCode's rule, the one ``static_equilibrium`` checks) for
+``settle_frames`` frames in a row after gravity has ramped up: ``frames`` is then the most a drape
+runs, and ``Drape.settled_frame`` says where it came to rest, which is what a TD wants to know.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import warp as wp
 
 from tailor_warp.errors import InvalidParameterError, check_range
 from tailor_warp.sim.fabrics import Fabric, newton_cloth_params
+from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS
 
 log = logging.getLogger(__name__)
 
@@ -49,7 +53,14 @@ class DrapeSettings:
     what the defaults cost: on a shared 2-core CPU about 0.65 s per frame for 4.3k particles and
     1.3 s for 8.6k, more than half of it Style3D's self-contact."""
 
-    frames: int = 120  # 2 s at 60 fps: enough for a relaxed garment to fall onto the body and settle
+    frames: int = 120  # at most 2 s at 60 fps: enough for a relaxed garment to fall onto the body and settle
+    # settled: every garment has held static equilibrium this many frames in a row, after the
+    # gravity ramp (a garment that has not started falling is trivially static). 10 frames is
+    # 1/6 s: a garment still sliding moves > 0.3 mm per frame for far longer than that
+    settle_frames: int = 10
+    # end the drape once settled (the frames after would only repeat the rest state); off, the
+    # drape runs all ``frames`` and still reports where it settled (the benchmark does that)
+    stop_when_settled: bool = True
     fps: float = 60.0
     # Style3D: 2 substeps keep a falling particle's motion per step (<= 8 mm at 1 m/s) inside the
     # contact reach; 4 nonlinear iterations (10 PCG iterations each) converge the hanging sheet.
@@ -84,6 +95,10 @@ class DrapeSettings:
     # twice (also after it, Newton's default); once halves the detection cost, and a substep's
     # motion of a few mm stays inside the query radius the truncation bounds assume
     self_contact_detections: int = 1
+    # Style3D only: substeps between self-contact broad phases (BVH refit and candidate queries,
+    # 45 % of the self-contact cost); the per-iteration contact forces still use current positions.
+    # 2 = once per frame: in a drape a particle moves well under the 9 mm candidate reach per frame
+    self_contact_interval: int = 2
     # stop when a particle moves faster than this [m/s]: falling 2 s reaches 20 m/s, nothing in a
     # drape on a standing body should come near it
     explosion_speed: float = 30.0
@@ -105,7 +120,10 @@ class DrapeSettings:
         check_range("drape setting", "gravity_ramp_frames", self.gravity_ramp_frames, 0, 100_000)
         check_range("drape setting", "air_damping", self.air_damping, 0.0, 1e4)
         check_range("drape setting", "self_contact_detections", self.self_contact_detections, 1, 2)
-        for name in ("frames", "substeps", "iterations", "gravity_ramp_frames", "self_contact_detections"):
+        check_range("drape setting", "self_contact_interval", self.self_contact_interval, 1, 1000)
+        check_range("drape setting", "settle_frames", self.settle_frames, 1, 100_000)
+        integers = ("frames", "substeps", "iterations", "gravity_ramp_frames", "self_contact_detections", "self_contact_interval", "settle_frames")
+        for name in integers:
             if int(getattr(self, name)) != getattr(self, name):
                 raise InvalidParameterError(f"drape setting {name}={getattr(self, name)!r} must be a whole number")
 
@@ -129,7 +147,8 @@ class Drape:
 
     ``positions[g]`` is (T + 1, V, 3) float32: frame 0 is the input shape, frame t is the state
     after t frames. ``max_speed`` and ``kinetic_energy`` are (T,) per garment. When the run was
-    stopped (NaN or explosion), ``stopped_frame`` is the frame it stopped at and the arrays end there.
+    stopped (NaN or explosion), ``stopped_frame`` is the frame it stopped at and the arrays end there;
+    a drape that stopped because it settled ends at ``settled_frame``.
     """
 
     positions: list[np.ndarray]
@@ -141,6 +160,7 @@ class Drape:
     device: str
     stopped_frame: int | None = None
     stop_reason: str = ""
+    settled_frame: int | None = None  # the frame static equilibrium had held settle_frames frames by
     warnings: list[str] = field(default_factory=list)
 
     @property
@@ -258,6 +278,10 @@ def _add_style3d_cloth(builder, cloth: Cloth, settings: DrapeSettings) -> None:
     )
 
 
+def _no_broad_phase(particle_q, particle_qd, dt: float) -> None:
+    """Style3D's broad phase skipped: the contact candidates of the last detection stay in use."""
+
+
 def _solver(model, settings: DrapeSettings):
     import newton
 
@@ -291,8 +315,13 @@ def drape(
     device: str = "cpu",
     body_frames: Callable[[float], np.ndarray] | None = None,
     progress: bool = True,
+    static_motion: float = DEFAULT_THRESHOLDS.static_motion,
+    non_static_percent: float = DEFAULT_THRESHOLDS.non_static_percent,
 ) -> Drape:
-    """Simulate ``cloths`` falling onto the body for ``settings.frames`` frames.
+    """Simulate ``cloths`` falling onto the body for at most ``settings.frames`` frames.
+
+    A frame is static when at most ``non_static_percent`` of every garment's vertices moved more
+    than ``static_motion`` [m] in it (the thresholds of the ``static_equilibrium`` check).
 
     ``body_frames(s)``, when given, returns the body's vertices at drape fraction ``s`` in [0, 1]
     (a kinematic pose sequence); the collider's BVH is moved to them every substep.
@@ -322,6 +351,9 @@ def drape(
     gravity = np.array([0.0, -GRAVITY, 0.0])
     velocity_scale = float(np.exp(-settings.air_damping * dt))
     stopped, reason = None, ""
+    settled, static_run = None, 0
+    collision = solver.collision if settings.solver == "style3d" else None
+    broad_phase = collision.frame_begin if collision is not None else None
     with _frame_progress(settings.frames, enabled=progress) as advance:
         for frame in range(settings.frames):
             if frame <= settings.gravity_ramp_frames:
@@ -330,6 +362,10 @@ def drape(
             if settings.solver == "style3d" and settings.self_contact:
                 solver.rebuild_bvh(state0)  # Style3D refits its self-contact BVH per step; rebuild per frame
             for sub in range(settings.substeps):
+                if collision is not None:
+                    # Style3D runs its broad phase at the start of every step; skip it between detections
+                    detect = (frame * settings.substeps + sub) % settings.self_contact_interval == 0
+                    collision.frame_begin = broad_phase if detect else _no_broad_phase
                 if body_frames is not None:
                     s = (frame * settings.substeps + sub + 1) / (settings.frames * settings.substeps)
                     body_mesh.mesh.points.assign(np.asarray(body_frames(s), dtype=np.float32))
@@ -349,6 +385,10 @@ def drape(
                 speed[g][frame] = np.sqrt(v2[sl].max()) if np.isfinite(v2[sl]).all() else np.inf
                 energy[g][frame] = 0.5 * float(mass[sl] @ v2[sl])
             advance()
+            moving = max(np.mean(np.linalg.norm(p[frame + 1] - p[frame], axis=1) > static_motion) for p in positions)
+            static_run = static_run + 1 if frame >= settings.gravity_ramp_frames and 100.0 * moving <= non_static_percent else 0
+            if settled is None and static_run >= settings.settle_frames:
+                settled = frame + 1
             top = max(s[frame] for s in speed)
             if not np.isfinite(q).all() or not np.isfinite(top):
                 stopped, reason = frame + 1, f"particle positions became NaN or infinite at frame {frame + 1}"
@@ -356,6 +396,7 @@ def drape(
                 stopped, reason = frame + 1, f"a particle reached {top:.3g} m/s at frame {frame + 1} (explosion bound {settings.explosion_speed:g} m/s)"
             if stopped is not None:
                 log.warning("drape stopped: %s", reason)
+            if stopped is not None or (settled is not None and settings.stop_when_settled):
                 positions = [p[: frame + 2] for p in positions]
                 speed = [s[: frame + 1] for s in speed]
                 energy = [e[: frame + 1] for e in energy]
@@ -371,5 +412,6 @@ def drape(
         device=device,
         stopped_frame=stopped,
         stop_reason=reason,
+        settled_frame=settled,
         warnings=sorted({str(w.message) for w in caught}),
     )

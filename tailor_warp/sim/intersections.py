@@ -99,6 +99,17 @@ def self_intersections(vertices: np.ndarray, faces: np.ndarray, device: str = "c
     return int(edge_crossings(vertices, unique_edges(faces), vertices, faces, same_mesh=True, device=device).sum())
 
 
+def layer_crossings(vertices: np.ndarray, faces: np.ndarray, others: list[tuple[np.ndarray, np.ndarray]], device: str = "cpu") -> int:
+    """Number of the garment's edges that cross any triangle of the ``others`` (vertices, faces) meshes."""
+    if not others:
+        return 0
+    offsets = np.cumsum([0] + [len(v) for v, _ in others[:-1]])
+    surface_v = np.concatenate([v for v, _ in others])
+    surface_f = np.concatenate([np.asarray(f) + o for (_, f), o in zip(others, offsets)])
+    counts = edge_crossings(vertices, unique_edges(faces), surface_v, surface_f, same_mesh=False, device=device)
+    return int(np.count_nonzero(counts))
+
+
 def body_crossings(vertices: np.ndarray, faces: np.ndarray, body_vertices: np.ndarray, body_faces: np.ndarray, device: str = "cpu") -> int:
     """Number of the cloth's edges that cross the body surface (GarmentCode's body-collision count)."""
     counts = edge_crossings(vertices, unique_edges(faces), body_vertices, body_faces, same_mesh=False, device=device)

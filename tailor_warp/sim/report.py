@@ -95,6 +95,8 @@ class SimReport:
     frames: int
     seconds: float
     stop_reason: str = ""
+    # the frame every garment had held static equilibrium for settle_frames frames by; None: never
+    settled_frame: int | None = None
 
     @property
     def verdict(self) -> str:
@@ -125,6 +127,7 @@ class SimReport:
             "frames": self.frames,
             "seconds": round(self.seconds, 3),
             "stop_reason": self.stop_reason,
+            "settled_frame": self.settled_frame,
             "settings": self.settings,
             "thresholds": self.thresholds,
         }
@@ -150,6 +153,10 @@ class SimReport:
             console.print(f"  [red]-[/red] {line}")
         if self.stop_reason:
             console.print(f"  drape stopped early: {self.stop_reason}")
+        elif self.settled_frame is not None:
+            console.print(f"  settled (static equilibrium held {self.settings.get('settle_frames')} frames) by frame {self.settled_frame}")
+        else:
+            console.print(f"  did not settle within {self.frames} frames")
 
 
 def _number(value: float) -> str:

@@ -17,6 +17,7 @@ import numpy as np
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.sim.drape import Cloth, DrapeSettings, drape
 from tailor_warp.sim.fabrics import Fabric, checked_fabric, fabric_named
+from tailor_warp.sim.intersections import layer_crossings
 from tailor_warp.sim.mesh_checks import checked_arrays, mesh_checks
 from tailor_warp.sim.metrics import drape_checks
 from tailor_warp.sim.report import Check, GarmentReport, SimReport
@@ -91,7 +92,8 @@ def simcheck(
     if not cloths:
         return result
     body_frames = _arms_down_frames(body) if settings.arms_down else None
-    run = drape(body_v, body_f, cloths, settings, device=device, body_frames=body_frames, progress=progress)
+    run = drape(body_v, body_f, cloths, settings, device=device, body_frames=body_frames, progress=progress,
+                static_motion=thresholds.static_motion, non_static_percent=thresholds.non_static_percent)
     # with a pose sequence the checks measure against the final pose, where the cloth came to rest
     final_body_v = body_frames(1.0) if body_frames is not None else body_v
     if body_frames is not None:
@@ -101,12 +103,20 @@ def simcheck(
             run.positions[k], cloth.faces, run.max_speed[k], run.kinetic_energy[k], run.masses[k],
             final_body_v, body_f, body_sdf, thresholds, device,
         )
+        if len(cloths) > 1 and np.isfinite(run.positions[k][-1]).all():
+            # the garment's own self_intersections check does not see the other layers
+            others = [(run.positions[j][-1], c.faces) for j, c in enumerate(cloths) if j != k]
+            rest = [(c.vertices, c.faces) for j, c in enumerate(cloths) if j != k]
+            metrics["rest_layer_crossings"] = layer_crossings(cloth.vertices, cloth.faces, rest, device)
+            checks.append(Check("layer_crossings", layer_crossings(run.positions[k][-1], cloth.faces, others, device),
+                                thresholds.layer_crossings, "edges", stage="drape", note="through the other garments"))
         report = reports[cloth.name]
         report.checks.extend(checks)
         report.metrics.update(metrics)
         result.positions[cloth.name] = run.positions[k]
         result.vertex_strain[cloth.name] = strain
-    result.report = replace(result.report, frames=run.frames, seconds=run.seconds, stop_reason=run.stop_reason)
+    result.report = replace(result.report, frames=run.frames, seconds=run.seconds, stop_reason=run.stop_reason,
+                            settled_frame=run.settled_frame)
     return result
 
 

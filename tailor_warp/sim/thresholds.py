@@ -61,6 +61,11 @@ class Thresholds:
     # cloth edges crossing cloth triangles after the drape; GarmentCode allows 300 across its
     # multi-panel garments; a fitted single-layer garment should keep almost none
     self_intersections: int = 300
+    # edges of one garment that cross another garment's triangles after the drape (a shirt hem
+    # through the trouser waist). All garments are one Newton model, so the drape pushes layers
+    # apart (and Style3D untangles layers that start crossed); what stays crossed shows in render
+    # like a body crossing does, so the same limit as body_crossings
+    layer_crossings: int = 35
     # principal stretch - 1 of the worst triangle, and of the 95th percentile, after the drape.
     # Fabric under its own weight strains well under 1 % (relaxed templates measure < 1 % peak
     # under Style3D); a VBD drape adds its unconverged Gauss-Seidel sag (DrapeSettings.substeps).
