@@ -50,8 +50,9 @@ def _scale_velocities(qd: wp.array(dtype=wp.vec3), factor: float):
 @dataclass(frozen=True)
 class DrapeSettings:
     """How the drape is simulated (every value is a solver argument). ``tailor bench sim`` prints
-    what the defaults cost: on a shared 2-core CPU about 0.65 s per frame for 4.3k particles and
-    1.3 s for 8.6k, more than half of it Style3D's self-contact."""
+    what the defaults cost over the full 120 frames: on the shared 2-core CPU (load ~3) 22 CPU-s
+    for 5k particles, 49 for 10k, 134 for 20k, about half of it Style3D's self-contact. A simcheck
+    stops once settled: the 10k bench garment settles at frame 40, 17 s with its checks."""
 
     frames: int = 120  # at most 2 s at 60 fps: enough for a relaxed garment to fall onto the body and settle
     # settled: every garment has held static equilibrium this many frames in a row, after the
