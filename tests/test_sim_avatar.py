@@ -94,9 +94,10 @@ def test_drape_layer_validates_and_plays_back_the_frames(avatar):
 def test_cli_exit_codes(avatar, tmp_path, capsys):
     from tailor_warp.cli import main
 
-    code = main(["simcheck", str(avatar), "--json", "--frames", "4", "--no-write"])
+    code = main(["simcheck", str(avatar), "--json", "--frames", "4", "--all-frames", "--no-write"])
     report = json.loads(capsys.readouterr().out)
     assert code == (0 if report["verdict"] == READY else 3)
+    assert report["frames"] == 4 and report["settings"]["stop_when_settled"] is False
     main(["simcheck", str(avatar), "--json", "--frames", "2", "--no-write", "--fabric", "denim"])
     assert json.loads(capsys.readouterr().out)["garments"][0]["fabric"] == "denim"
     assert main(["simcheck", str(tmp_path / "missing.usda")]) == 2

@@ -1,4 +1,4 @@
-"""``tailor simcheck out/avatar.usda [--json] [--frames N] [--fabric denim]``.
+"""``tailor simcheck out/avatar.usda [--json] [--frames N] [--all-frames] [--fabric denim]``.
 
 Exit codes: 0 READY, 3 NOT READY (every failed check is printed with its value and limit),
 2 bad input.
@@ -13,9 +13,10 @@ import json
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("avatar", help="avatar.usda with a body and at least one garment layer")
     parser.add_argument("--json", action="store_true", help="print the report as JSON instead of a table")
-    parser.add_argument("--frames", type=int, default=None, help="frames to simulate at 60 fps (default 120: 2 s)")
-    parser.add_argument("--substeps", type=int, default=None, help="solver substeps per frame (default 10)")
-    parser.add_argument("--iterations", type=int, default=None, help="VBD iterations per substep (default 1)")
+    parser.add_argument("--frames", type=int, default=None, help="most frames to simulate at 60 fps (default 120: 2 s); the drape ends earlier once settled")
+    parser.add_argument("--all-frames", action="store_true", help="simulate every frame even after the garments have settled")
+    parser.add_argument("--substeps", type=int, default=None, help="solver substeps per frame (default 2)")
+    parser.add_argument("--iterations", type=int, default=None, help="solver iterations per substep (default 4)")
     parser.add_argument("--fabric", default=None, help="drape every garment in this fabric preset instead of its own")
     parser.add_argument("--arms-down", action="store_true", help="lower the arms from the A-pose during the drape")
     parser.add_argument("--no-write", action="store_true", help="do not write drape.usda and the report.json entry")
@@ -29,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
     from tailor_warp.sim.simcheck import simcheck_avatar
 
     chosen = {k: getattr(args, k) for k in ("frames", "substeps", "iterations") if getattr(args, k) is not None}
-    settings = replace(DrapeSettings(), arms_down=args.arms_down, **chosen)
+    settings = replace(DrapeSettings(), arms_down=args.arms_down, stop_when_settled=not args.all_frames, **chosen)
     result = simcheck_avatar(args.avatar, fabric=args.fabric, settings=settings, device=args.device,
                              progress=not args.json, write=not args.no_write)
     if args.json:
