@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tailor_warp.atomic import write_json_atomic
+    from tailor_warp.report_file import update_report
     from tailor_warp.body import read_body
     from tailor_warp.devices import resolve_device
     from tailor_warp.errors import InvalidParameterError
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     fitted, report = fit_garment(garment, body, spec, guidance=guidance, settings=settings, progress=True)
     layer = write_garment_layer(args.avatar, fitted)
     report_path = Path(args.avatar).parent / "report.json"
-    write_json_atomic(report_path, merged_report(report_path, fitted.name, report.to_dict()))
+    update_report(report_path, "fit", report.to_dict(), item=fitted.name)
     log.info("wrote %s (%d vertices) in %.1f s: %.3f %% of samples deeper than 2 mm, %s", layer, report.vertices,
              report.seconds, 100 * report.penetration_share,
              ", ".join(f"{t.kind} off by {t.error_cm:.2f} cm" for t in report.targets) or "no targets")
@@ -106,17 +106,3 @@ def garment_spec(text: str | None, template: str, category: str):
     if fields["template"] != template:
         raise InvalidParameterError(f"spec {source} is for template {fields['template']!r}: expected {template!r} (--template)")
     return AvatarSpec.from_dict({"garments": [fields]}).garments[0]  # validated as any spec from JSON
-
-
-def merged_report(path: Path, garment: str, figures: dict[str, Any]) -> dict[str, Any]:
-    """report.json's content with this garment's fit figures set under ``fit``; other keys kept."""
-    data: dict[str, Any] = {}
-    if path.is_file():
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            log.warning("%s is not valid JSON: starting a new report", path)
-        if not isinstance(data, dict):
-            data = {}
-    data.setdefault("fit", {})[garment] = figures
-    return data

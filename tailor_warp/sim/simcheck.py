@@ -7,7 +7,6 @@ the drape) and ``report.json`` beside it.
 
 from __future__ import annotations
 
-import json
 import logging
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -141,7 +140,7 @@ def simcheck_avatar(
     write: bool = True,
 ) -> SimResult:
     """:func:`simcheck` on the avatar at ``avatar_usda``; with ``write``, drape.usda and report.json beside it."""
-    from tailor_warp.atomic import write_json_atomic
+    from tailor_warp.report_file import update_report
     from tailor_warp.body import read_body
     from tailor_warp.garments import read_garments
     from tailor_warp.usd.drape import write_drape_layer
@@ -158,19 +157,5 @@ def simcheck_avatar(
         if result.positions:
             write_drape_layer(avatar_usda, result.positions, result.vertex_strain, result.fps)
         report_path = avatar_usda.parent / "report.json"
-        write_json_atomic(report_path, merged_report(report_path, result.report.to_dict()))
+        update_report(report_path, "simcheck", result.report.to_dict())
     return result
-
-
-def merged_report(path: Path, simcheck_report: dict) -> dict:
-    """report.json's content with ``simcheck`` set to this report; the other stages' keys kept."""
-    data: dict = {}
-    if path.is_file():
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            log.warning("%s is not valid JSON: starting a new report", path)
-        if not isinstance(data, dict):
-            data = {}
-    data["simcheck"] = simcheck_report
-    return data
