@@ -23,7 +23,7 @@ $(STAMP): pyproject.toml
 	  $(BIN)/python -m pip install -q --no-index "torch==$(TORCH_VERSION)" 2>/dev/null \
 	  || $(BIN)/python -m pip install -q "torch==$(TORCH_VERSION)" --index-url $(TORCH_CPU_INDEX); \
 	fi
-	$(BIN)/python -m pip install -q -e ".[test]"
+	$(BIN)/python -m pip install -q -e ".[test,diffusion]"
 	touch $(STAMP)
 
 demo: install

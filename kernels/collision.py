@@ -25,7 +25,7 @@ import warp as wp
 
 from tailor_warp.devices import resolve_device
 from tailor_warp.errors import InvalidParameterError
-from tailor_warp.kernels.njf import checked_mesh
+from tailor_warp.mesh_arrays import checked_mesh
 
 SIGN_METHODS = ("winding", "normal")
 # Beyond this distance no face is searched: far larger than any body, finite so the BVH can prune.

@@ -18,7 +18,7 @@ import torch
 import warp as wp
 
 from tailor_warp.devices import resolve_device
-from tailor_warp.kernels.njf import checked_mesh
+from tailor_warp.mesh_arrays import checked_mesh
 
 LAPLACIAN_KINDS = ("uniform", "cotangent")
 

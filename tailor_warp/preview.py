@@ -29,6 +29,7 @@ from tailor_warp.errors import (
     unknown_name_error,
 )
 from tailor_warp.images import write_png
+from tailor_warp.mesh_arrays import checked_mesh
 from tailor_warp.types import Body, Garment
 
 # view name -> (direction from the subject toward the camera, the image's up direction)
@@ -300,15 +301,7 @@ def _check_meshes(meshes: list[PreviewMesh]) -> None:
 
 def _check_mesh(index: int, mesh: PreviewMesh) -> None:
     name = f"preview mesh {index}"
-    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) == 0:
-        raise InvalidMeshError(f"{name}: vertices have shape {vertices.shape}: expected (V, 3) with V >= 1")
-    if not np.isfinite(vertices).all():
-        raise InvalidMeshError(f"{name}: vertices contain NaN or infinity: expected finite coordinates")
-    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0 or not np.issubdtype(faces.dtype, np.integer):
-        raise InvalidMeshError(f"{name}: faces have shape {faces.shape} ({faces.dtype}): expected (F, 3) integers, F >= 1")
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        raise InvalidMeshError(f"{name}: face indices span [{faces.min()}, {faces.max()}]: expected [0, {len(vertices) - 1}]")
+    vertices, faces = checked_mesh(mesh.vertices, mesh.faces, name)
     color = np.asarray(mesh.color, dtype=np.float64)
     if color.shape != (3,) or not (np.all(color >= 0.0) and np.all(color <= 1.0)):
         raise InvalidParameterError(f"{name}: color {mesh.color!r} is invalid: expected three numbers in [0, 1]")

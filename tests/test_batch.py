@@ -13,12 +13,11 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+import spawn_helpers
 
 from tailor_warp.batch import MANIFEST, read_manifest, read_prompts, run_batch
 from tailor_warp.cli import main
 from tailor_warp.errors import InputFileError, InvalidParameterError, OutputPathError
-
-import spawn_helpers
 
 TESTS = Path(__file__).parent
 JOB = "spawn_helpers:slow_job"

@@ -15,11 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import spawn_helpers
 
 from tailor_warp.cache import KEY_FILE, cached_stage, canonical_json, source_digest, stage_key
 from tailor_warp.errors import InvalidParameterError
-
-import spawn_helpers
 
 VERSIONS = {"tailor-warp": "1.0"}
 

@@ -11,7 +11,14 @@ from scipy.spatial import cKDTree
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit import FitSettings, blocking_cylinders, fit_garment, normalization, resolve_targets
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, _arc_position
-from tailor_warp.fit.report import edge_face_pairs, flipped_faces, folded_faces, inside_cylinders, mirror_error_mm, triangle_min_angle_deg
+from tailor_warp.fit.report import (
+    edge_face_pairs,
+    flipped_faces,
+    folded_faces,
+    inside_cylinders,
+    mirror_error_mm,
+    triangle_min_angle_deg,
+)
 from tailor_warp.kernels import body_mesh
 from tailor_warp.spec import GarmentSpec
 from tailor_warp.types import Garment

@@ -164,11 +164,12 @@ def test_missing_model_directory_raises(tmp_path):
 
 
 def test_ism_gradient_reaches_the_jacobians_and_the_fit_loop_runs(tiny_ism):
+    from test_fit import skirt
+
     from tailor_warp.body import build_body
     from tailor_warp.fit import FitSettings, fit_garment, normalization
     from tailor_warp.kernels import jacobians_from_vertices, poisson_system, vertices_from_jacobians
     from tailor_warp.spec import GarmentSpec
-    from test_fit import skirt
 
     body = build_body()
     garment = skirt(body)

@@ -241,7 +241,7 @@ def test_bad_input_is_rejected_with_a_message():
     bad[0, 0] = np.nan
     with pytest.raises(InvalidMeshError, match="NaN"):
         render_view([PreviewMesh(bad, sphere.faces)], "front", 8, 8)
-    with pytest.raises(InvalidMeshError, match="face indices"):
+    with pytest.raises(InvalidMeshError, match="index vertices"):
         render_view([PreviewMesh(sphere.vertices, sphere.faces + len(sphere.vertices))], "front", 8, 8)
     with pytest.raises(InvalidMeshError, match="uv"):
         render_view([PreviewMesh(sphere.vertices, sphere.faces, texture=np.zeros((2, 2, 3)))], "front", 8, 8)

@@ -6,7 +6,6 @@ import pytest
 from pxr import Kind, Sdf, Usd, UsdGeom
 
 from tailor_warp.errors import InputFileError
-
 from tailor_warp.usd.stage import AVATAR_PATH, add_sublayer, new_layer_stage, open_stage, save_stage, validation_errors
 
 

@@ -40,12 +40,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tailor_warp.report_file import update_report
     from tailor_warp.body import read_body
     from tailor_warp.devices import resolve_device
     from tailor_warp.errors import InvalidParameterError
     from tailor_warp.fit import FitSettings, fit_garment
     from tailor_warp.garments import build_garment, find_template, write_garment_layer
+    from tailor_warp.report_file import update_report
 
     info = find_template(args.template, args.library)  # an unknown name fails before anything is read
     spec = garment_spec(args.spec, info.name, info.category)

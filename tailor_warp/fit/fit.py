@@ -28,14 +28,31 @@ from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit.cylinders import blocking_cylinders
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, target_errors
 from tailor_warp.fit.report import (
-    PENETRATION_TOLERANCE, FitReport, TargetResult, area_samples, flipped_faces, folded_faces, inside_cylinders,
-    mirror_error_mm, triangle_min_angle_deg,
+    PENETRATION_TOLERANCE,
+    FitReport,
+    TargetResult,
+    area_samples,
+    flipped_faces,
+    folded_faces,
+    inside_cylinders,
+    mirror_error_mm,
+    triangle_min_angle_deg,
 )
 from tailor_warp.fit.settings import MEASURE_WEIGHT, FitSettings
 from tailor_warp.fit.targets import resolve_targets
 from tailor_warp.kernels import (
-    blocking_loss, body_mesh, collision_loss, cylinders, jacobians_from_vertices, laplacian_loss,
-    normal_consistency_loss, poisson_system, sample_surface, signed_distance, surface_topology, symmetry_loss,
+    blocking_loss,
+    body_mesh,
+    collision_loss,
+    cylinders,
+    jacobians_from_vertices,
+    laplacian_loss,
+    normal_consistency_loss,
+    poisson_system,
+    sample_surface,
+    signed_distance,
+    surface_topology,
+    symmetry_loss,
     vertices_from_jacobians,
 )
 from tailor_warp.spec import GarmentSpec

@@ -31,7 +31,15 @@ from tailor_warp.parse.matching import Template, template_library
 from tailor_warp.parse.result import ParseResult
 from tailor_warp.parse.rules import complete_outfit, parse_rules
 from tailor_warp.spec import (
-    FACIAL_HAIR, FIT_NUMBERS_CM, FIT_WORDS, HAIR_LENGTHS, HAIR_STYLES, MATERIALS, PATTERNS, AvatarSpec, avatar_spec_json_schema,
+    FACIAL_HAIR,
+    FIT_NUMBERS_CM,
+    FIT_WORDS,
+    HAIR_LENGTHS,
+    HAIR_STYLES,
+    MATERIALS,
+    PATTERNS,
+    AvatarSpec,
+    avatar_spec_json_schema,
 )
 
 log = logging.getLogger(__name__)

@@ -16,7 +16,8 @@ from tailor_warp.parse import lexicon
 from tailor_warp.parse.matching import Template, match_template, template_library
 from tailor_warp.parse.result import ParseResult
 from tailor_warp.parse.segment import Decomposition, Mention, decompose
-from tailor_warp.parse.tokens import PUNCTUATION, words as prompt_words
+from tailor_warp.parse.tokens import PUNCTUATION
+from tailor_warp.parse.tokens import words as prompt_words
 from tailor_warp.spec import AvatarSpec, BodySpec, GarmentSpec, HairSpec
 
 Rgb = tuple[float, float, float]

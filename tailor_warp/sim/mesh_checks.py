@@ -6,25 +6,9 @@ import warnings
 
 import numpy as np
 
-from tailor_warp.errors import InvalidMeshError
 from tailor_warp.sim.intersections import self_intersections
 from tailor_warp.sim.report import Check
 from tailor_warp.sim.thresholds import Thresholds
-
-
-def checked_arrays(name: str, vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(V, 3) float64 and (F, 3) int32 copies, or an error naming what is wrong with the input."""
-    v = np.asarray(vertices, dtype=np.float64)
-    f = np.asarray(faces)
-    if v.ndim != 2 or v.shape[1] != 3 or len(v) < 3:
-        raise InvalidMeshError(f"garment {name!r}: vertices have shape {v.shape}: expected (V, 3) with V >= 3")
-    if not np.isfinite(v).all():
-        raise InvalidMeshError(f"garment {name!r}: {int((~np.isfinite(v)).any(axis=1).sum())} vertices are NaN or infinite")
-    if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0 or not np.issubdtype(f.dtype, np.integer):
-        raise InvalidMeshError(f"garment {name!r}: faces have shape {f.shape} ({f.dtype}): expected (F, 3) integer triangles")
-    if f.min() < 0 or f.max() >= len(v):
-        raise InvalidMeshError(f"garment {name!r}: face indices span [{f.min()}, {f.max()}]: expected [0, {len(v) - 1}]")
-    return v, f.astype(np.int32)
 
 
 def newton_mesh_issues(vertices: np.ndarray, faces: np.ndarray, thresholds: Thresholds) -> list[str]:

@@ -14,10 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
+from tailor_warp.mesh_arrays import checked_mesh
 from tailor_warp.sim.drape import Cloth, DrapeSettings, drape
 from tailor_warp.sim.fabrics import Fabric, checked_fabric, fabric_named
 from tailor_warp.sim.intersections import layer_crossings
-from tailor_warp.sim.mesh_checks import checked_arrays, mesh_checks
+from tailor_warp.sim.mesh_checks import mesh_checks
 from tailor_warp.sim.metrics import drape_checks
 from tailor_warp.sim.report import Check, GarmentReport, SimReport
 from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS, Thresholds
@@ -66,7 +67,7 @@ def simcheck(
     if len(set(names)) != len(names):
         raise InvalidParameterError(f"garment names must be unique: got {names}")
     device = resolve_device(device)
-    body_v, body_f = checked_arrays("body", body.vertices, body.faces)
+    body_v, body_f = checked_mesh(body.vertices, body.faces, "body")
     body_bvh = body_mesh(body_v, body_f, device=device)
 
     def body_sdf(points: np.ndarray) -> np.ndarray:
@@ -75,7 +76,7 @@ def simcheck(
     reports: dict[str, GarmentReport] = {}
     cloths: list[Cloth] = []
     for g in garments:
-        v, f = checked_arrays(g.name, g.vertices, g.faces)
+        v, f = checked_mesh(g.vertices, g.faces, f"garment {g.name!r}")
         fab = garment_fabric(g, fabric)
         checks, _ = mesh_checks(v, f, thresholds, device)
         depth = max(float(-body_sdf(v).min()), 0.0)
@@ -140,9 +141,9 @@ def simcheck_avatar(
     write: bool = True,
 ) -> SimResult:
     """:func:`simcheck` on the avatar at ``avatar_usda``; with ``write``, drape.usda and report.json beside it."""
-    from tailor_warp.report_file import update_report
     from tailor_warp.body import read_body
     from tailor_warp.garments import read_garments
+    from tailor_warp.report_file import update_report
     from tailor_warp.usd.drape import write_drape_layer
     from tailor_warp.usd.stage import open_stage
 
