@@ -14,14 +14,20 @@ PYTEST_ARGS ?=
 install: $(STAMP)
 
 # On a machine without an NVIDIA GPU, torch goes in first as a CPU build: the project's own
-# `torch>=2.4` is then already satisfied and pip never fetches the multi-GB CUDA build.
+# `torch>=2.4` is then already satisfied and pip never fetches the multi-GB CUDA build. A local
+# torch wheel (a machine's find-links) is used when pip finds one offline; its dependencies come
+# from the usual index. Elsewhere the wheel comes from PyTorch's CPU index.
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	@if ! command -v nvidia-smi >/dev/null 2>&1 && ! $(BIN)/python -c "import torch" 2>/dev/null; then \
 	  echo "no NVIDIA GPU found: installing the CPU build of torch $(TORCH_VERSION)"; \
-	  $(BIN)/python -m pip install -q --no-index "torch==$(TORCH_VERSION)" 2>/dev/null \
-	  || $(BIN)/python -m pip install -q "torch==$(TORCH_VERSION)" --index-url $(TORCH_CPU_INDEX); \
+	  wheels=$$(mktemp -d); \
+	  if $(BIN)/python -m pip download -q --no-deps --no-index -d $$wheels "torch==$(TORCH_VERSION)" 2>/dev/null; then \
+	    $(BIN)/python -m pip install -q $$wheels/torch-*.whl; \
+	  else \
+	    $(BIN)/python -m pip install -q "torch==$(TORCH_VERSION)" --index-url $(TORCH_CPU_INDEX) --extra-index-url https://pypi.org/simple; \
+	  fi; rm -rf $$wheels; \
 	fi
 	$(BIN)/python -m pip install -q -e ".[test,diffusion]"
 	touch $(STAMP)
