@@ -28,7 +28,7 @@ from tailor_warp.errors import InputFileError
 from tailor_warp.spec import BodySpec
 from tailor_warp.types import Body, Skeleton
 from tailor_warp.usd.materials import bind_material, define_preview_material
-from tailor_warp.usd.stage import AVATAR_PATH, new_layer_stage, open_stage, save_stage
+from tailor_warp.usd.stage import AVATAR_PATH, new_layer_stage, open_stage, save_stage, tailor_attribute
 
 SKELETON_PATH = f"{AVATAR_PATH}/Skeleton"
 REST_ANIMATION_PATH = f"{SKELETON_PATH}/RestPose"
@@ -142,10 +142,7 @@ def read_body(avatar_usda_path: Path | str) -> Body:
         )
 
     def get(name: str):
-        attribute = mesh_prim.GetAttribute(f"tailor:{name}")
-        if not attribute or not attribute.HasValue():
-            raise InputFileError(f"USD file {str(avatar_usda_path)!r}: {BODY_PATH} lacks tailor:{name}; rewrite it with 'tailor body'")
-        return attribute.Get()
+        return tailor_attribute(mesh_prim, name, avatar_usda_path, "rewrite it with 'tailor body'")
 
     skel = UsdSkel.Skeleton(skel_prim)
     joints = [str(j) for j in skel.GetJointsAttr().Get()]

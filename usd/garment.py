@@ -29,7 +29,7 @@ from tailor_warp.errors import InputFileError, InvalidParameterError
 from tailor_warp.types import Garment
 from tailor_warp.usd.body import SKELETON_PATH, vertex_normals
 from tailor_warp.usd.materials import bind_material, define_preview_material, write_albedo_png
-from tailor_warp.usd.stage import AVATAR_PATH, add_sublayer, new_layer_stage, open_stage, save_stage
+from tailor_warp.usd.stage import AVATAR_PATH, add_sublayer, new_layer_stage, open_stage, save_stage, tailor_attribute
 
 GARMENTS_PATH = f"{AVATAR_PATH}/Garments"
 GARMENT_DIR = "garments"
@@ -147,10 +147,7 @@ def read_garments(avatar_usda: Path | str) -> list[Garment]:
 
 def _read_garment(prim: Usd.Prim, source) -> Garment:
     def get(name: str):
-        attribute = prim.GetAttribute(f"tailor:{name}")
-        if not attribute or not attribute.HasValue():
-            raise InputFileError(f"USD file {str(source)!r}: {prim.GetPath()} lacks tailor:{name}; rebuild it with 'tailor templates build'")
-        return attribute.Get()
+        return tailor_attribute(prim, name, source, "rebuild it with 'tailor templates build'")
 
     mesh = UsdGeom.Mesh(prim)
     counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get())

@@ -72,6 +72,14 @@ def add_sublayer(root_path: Path | str, layer_path: str, strongest: bool = False
     layer.Reload()
 
 
+def tailor_attribute(prim: Usd.Prim, name: str, source: Path | str, remedy: str):
+    """The value of ``prim``'s ``tailor:<name>`` attribute; an error naming ``remedy`` when absent."""
+    attribute = prim.GetAttribute(f"tailor:{name}")
+    if not attribute or not attribute.HasValue():
+        raise InputFileError(f"USD file {str(source)!r}: {prim.GetPath()} lacks tailor:{name}; {remedy}")
+    return attribute.Get()
+
+
 def validation_errors(stage_or_path: Usd.Stage | Path | str) -> list[str]:
     """Every error USD's own validators report (all registered validators, as ``usdchecker``)."""
     stage = stage_or_path if isinstance(stage_or_path, Usd.Stage) else open_stage(stage_or_path)
