@@ -1,0 +1,40 @@
+"""Simulation readiness of one garment, the way a simulation TD checks an asset.
+
+Builds a body and a template garment on it, writes them as an avatar, then runs simcheck on the
+USD files alone (as on any avatar this project wrote): a Newton cloth drape with the fabric you
+name, then the READY / NOT READY table with each check's value and limit, and ``drape.usda``
+(time-sampled points, a strain primvar) sublayered strongest so a USD viewer plays the drape.
+Success looks like: ``READY`` and the drape settling within the 2 s.
+
+Run:
+
+    python examples/drape_check.py out/drape [--template skirt_circle] [--fabric silk]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def main() -> None:
+    from tailor_warp.body import build_body, write_avatar
+    from tailor_warp.garments import build_garment, write_garment_layer
+    from tailor_warp.sim import simcheck_avatar
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", type=Path)
+    parser.add_argument("--template", default="skirt_circle")
+    parser.add_argument("--fabric", default=None, help="a fabric preset (default: the template's own)")
+    args = parser.parse_args()
+
+    body = build_body()
+    avatar = write_avatar(args.out, body)
+    write_garment_layer(avatar, build_garment(args.template, body))
+    result = simcheck_avatar(avatar, fabric=args.fabric)
+    result.report.render()
+    print(f"drape layer: {args.out / 'drape.usda'}")
+
+
+if __name__ == "__main__":
+    main()
