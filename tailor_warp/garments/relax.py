@@ -20,7 +20,8 @@ from tailor_warp.garments.mesher import triangle_angles
 from tailor_warp.kernels import BodyMesh, body_mesh, closest_body_points
 from tailor_warp.types import Body
 
-CLEARANCE = 0.004  # m kept between cloth vertices and the body's surface
+CLEARANCE = 0.004  # m the iterations keep between cloth vertices and the body's surface
+FINAL_CLEARANCE = 0.002  # m every vertex of the relaxed garment is guaranteed (see relax)
 ITERATIONS = 300
 COLLIDE_EVERY = 4
 # Between full collision queries (every FULL_EVERY iterations) only vertices that were within
@@ -144,6 +145,13 @@ def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.
     Jacobi iterations converge slowly where the placement was far off (around seams that were
     pulled together); those patches, found by their misshapen triangles, get extra iterations of
     their own.
+
+    The iterations end with edge steps after their last collision round, so some vertices drift
+    about 1.5 mm into the ``CLEARANCE`` margin. The final projection lifts only vertices closer
+    than ``FINAL_CLEARANCE``: lifting them back to the full margin moves them along the body
+    normal with no edge constraint to follow, and where the margin cannot hold on both sides at
+    once (a crotch between touching thighs) that shears the short edges next to a seam into
+    slivers (21.5 to 18.9 degrees for shorts on a heavy body).
     """
     snug = np.zeros(0, dtype=np.int64) if snug is None else np.asarray(snug, dtype=np.int64)
     x = _jacobi(np.asarray(vertices, dtype=np.float64).copy(), edges, rest, None, collider, mirror, iterations, snug, show_progress)
@@ -156,4 +164,4 @@ def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.
         for _ in range(POLISH_RINGS):  # grow the patch so the slack has somewhere to go
             movable[faces[movable[faces].any(axis=1)].ravel()] = True
         x = _jacobi(x, edges, rest, movable, collider, mirror, POLISH_ITERATIONS, snug[movable[snug]])
-    return push_out(x, collider)
+    return push_out(x, collider, FINAL_CLEARANCE)
