@@ -36,7 +36,8 @@ DEFAULT_CACHE_DIR = Path(os.environ.get("TAILOR_CACHE_DIR", Path.home() / ".cach
 T = TypeVar("T")
 
 # Fit iterations and samples on the CPU: every hem and sleeve target of the 12 x 5 acceptance
-# table within 1.5 cm at 200 x 5 000 except long lengthenings, which 300 iterations give room for.
+# table within 1.5 cm at 200 x 5 000 except long lengthenings (a skirt dropped 28 cm needs the
+# full 600, still 5-7 cm short at 300); 300 leaves room for moderate ones at ~30 s a garment.
 CPU_FIT = {"iterations": 300, "samples": 5_000}
 
 
