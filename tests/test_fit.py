@@ -11,7 +11,6 @@ from scipy.spatial import cKDTree
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit import FitSettings, blocking_cylinders, fit_garment, normalization, resolve_targets
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, _arc_position
-from tailor_warp.fit.quality import angle_barrier
 from tailor_warp.fit.report import (
     edge_face_pairs,
     flipped_faces,
@@ -189,36 +188,6 @@ def test_triangle_quality_figures():
     assert folded_faces(folded, faces).tolist() == [True, True]
     assert flipped_faces(v, folded, faces) == 2 and flipped_faces(folded, v, faces) == 0
     assert edge_face_pairs(faces).tolist() == [[0, 1]]
-
-
-def test_angle_barrier_is_zero_above_the_onset_and_cot_excess_squared_below():
-    # triangle (0,0), (1,0), (1,h): corner 0 has tan = h, corner 1 is 90 degrees, corner 2 the rest
-    h = np.tan(np.radians(10.0))
-    v = torch.tensor([[0.0, 0, 0], [1, 0, 0], [1, h, 0], [0, 0, 1], [1, 0, 1], [0.5, 0.8, 1]], dtype=torch.float64)
-    faces = torch.tensor([[0, 1, 2], [3, 4, 5]])
-    onset = 18.0
-    expected = (1 / np.tan(np.radians(10.0)) - 1 / np.tan(np.radians(onset))) ** 2  # corner 0 only
-    assert angle_barrier(v, faces, onset).item() == pytest.approx(expected / 2)  # mean over 2 faces
-    assert angle_barrier(v[3:], faces[1:] - 3, onset).item() == 0.0  # all corners above 18 degrees
-    # scale-free, as the cotangent is
-    assert angle_barrier(3.7 * v, faces, onset).item() == pytest.approx(expected / 2)
-
-
-def test_angle_barrier_gradient_matches_finite_differences():
-    rng = np.random.default_rng(3)
-    v = torch.tensor(rng.normal(size=(12, 3)), dtype=torch.float64, requires_grad=True)
-    faces = torch.tensor(rng.permuted(np.tile(np.arange(12), (8, 1)), axis=1)[:, :3])
-    loss = angle_barrier(v, faces, 40.0)  # a high onset so most random corners are active
-    assert loss.item() > 0
-    loss.backward()
-    step = 1e-6
-    for i in range(12):
-        for c in range(3):
-            plus, minus = v.detach().clone(), v.detach().clone()
-            plus[i, c] += step
-            minus[i, c] -= step
-            fd = (angle_barrier(plus, faces, 40.0) - angle_barrier(minus, faces, 40.0)).item() / (2 * step)
-            assert v.grad[i, c].item() == pytest.approx(fd, rel=1e-5, abs=1e-7)
 
 
 def test_mirror_error_is_zero_for_mirrored_points_and_the_offset_otherwise():

@@ -3,15 +3,14 @@
 Adam over the per-face Jacobians J of the garment minimizes
 
     L = lambda_g L_guidance + lambda_coll L_coll + lambda_blk L_blk + lambda_sym L_sym
-        + lambda_lap L_lap + lambda_nc L_nc + lambda_angle L_angle
+        + lambda_lap L_lap + lambda_nc L_nc
 
 with vertices recovered from J by the template's prefactored Poisson system each iteration (plus one
 optimized translation of the whole garment, see ``FitSettings.free_translation``), so the topology
 and the UVs come out exactly as they went in: only positions change. As in the paper,
 everything happens in a frame where the garment spans [-1, 1] (the body gets the same transform),
 which is what the paper's loss weights and eps = 0.005 are tuned for. The frame keeps x = 0 fixed,
-so the symmetry plane stays the mirror plane of L_sym. L_angle, not in the paper, keeps the fitted
-triangles' corners from closing (see ``FitSettings`` and :mod:`tailor_warp.fit.quality`).
+so the symmetry plane stays the mirror plane of L_sym.
 """
 
 from __future__ import annotations
@@ -28,7 +27,6 @@ from tailor_warp.devices import resolve_device
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit.cylinders import blocking_cylinders
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, target_errors
-from tailor_warp.fit.quality import angle_barrier
 from tailor_warp.fit.report import (
     PENETRATION_TOLERANCE,
     FitReport,
@@ -145,7 +143,6 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
                 "blk": settings.lambda_blk * blocking_loss(points, blockers),
                 "lap": settings.lambda_lap * laplacian_loss(v, topology, kind=settings.laplacian),
                 "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
-                "angle": settings.lambda_angle * angle_barrier(v, faces, settings.angle_barrier_deg),
             }
             if symmetric:
                 terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points)

@@ -29,15 +29,6 @@ class FitSettings:
     ``free_translation`` adds one translation of the whole garment to the optimized variables:
     the Jacobians fix the shape only up to translation, and the Poisson solve pins it by keeping
     the centroid, so lengthening a skirt by 20 cm would otherwise lift its waist by about 10.
-    ``lambda_angle`` weighs L_angle (:mod:`tailor_warp.fit.quality`), which is zero while every
-    fitted corner is at least ``angle_barrier_deg`` and grows as cot(angle) past it. It is not in
-    the paper. Without it the fit squashes a few boundary-edge triangles at the armholes and
-    shoulder straps, where L_coll pushes the open edge off the body while nothing resists shear
-    (L_lap and L_nc see positions and normals, not angles): at 300 iterations x 5 000 samples a
-    34 degree jumpsuit face at the armhole ended at 13.9 degrees on the "older female" body,
-    under the 15 degree acceptance limit; without L_coll it ended at 16.1, without the targets,
-    L_lap or L_nc still at 13.7-14.0. Starting the barrier at 18 degrees leaves every other face
-    (templates start at 20-28 degrees) untouched and stops squashed ones short of 15.
     ``lambda_guidance`` scales the guidance loss; None means 1 for ISM (Eq. 1 has no weight) and
     ``MEASURE_WEIGHT`` for measurement targets.
     """
@@ -51,8 +42,6 @@ class FitSettings:
     lambda_sym: float = 5e5
     lambda_lap: float = 2e4
     lambda_nc: float = 2e4
-    lambda_angle: float = 1e6
-    angle_barrier_deg: float = 18.0
     lambda_guidance: float | None = None
     laplacian: str = "uniform"
     symmetry: str = "vertices"
