@@ -96,11 +96,12 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
     body_key = {"body": spec.body, "code": source_digest("tailor_warp.body")}
     body = stage("body", lambda: _cached(cache_dir, "body", body_key, _build_body(spec), settings, hits))
 
-    garment_keys = [{"template": g.template, "design": _design(g), "libraries": settings.libraries,
-                     "body": body_key, "code": source_digest("tailor_warp.garments")} for g in spec.garments]
+    designs = [_design(g, settings.libraries) for g in spec.garments]
+    garment_keys = [{"template": g.template, "design": design, "libraries": settings.libraries, "body": body_key,
+                     "code": source_digest("tailor_warp.garments")} for g, design in zip(spec.garments, designs)]
     garments = stage("garments", lambda: [
-        _cached(cache_dir, f"garments:{g.template}", key, _build_garment(g, body, settings), settings, hits)
-        for g, key in zip(spec.garments, garment_keys)
+        _cached(cache_dir, f"garments:{g.template}", key, _build_garment(g, design, body, settings), settings, hits)
+        for g, design, key in zip(spec.garments, designs, garment_keys)
     ])
 
     fit_settings = _fit_settings(settings, spec.seed)
@@ -160,18 +161,18 @@ def _build_body(spec: AvatarSpec) -> Callable[[], Any]:
     return run
 
 
-def _design(garment: GarmentSpec) -> dict[str, Any]:
+def _design(garment: GarmentSpec, libraries: tuple[str, ...]) -> dict[str, Any]:
     """The template design parameters a garment spec sets directly (the rest the fit resolves)."""
     from tailor_warp.garments import find_template
 
-    return {k: v for k, v in garment.fit.items() if k in find_template(garment.template).design}
+    return {k: v for k, v in garment.fit.items() if k in find_template(garment.template, libraries).design}
 
 
-def _build_garment(garment: GarmentSpec, body, settings: GenerateSettings) -> Callable[[], Any]:
+def _build_garment(garment: GarmentSpec, design: dict[str, Any], body, settings: GenerateSettings) -> Callable[[], Any]:
     def run():
         from tailor_warp.garments import build_garment
 
-        built = build_garment(garment.template, body, design=_design(garment) or None, library_dirs=settings.libraries,
+        built = build_garment(garment.template, body, design=design or None, library_dirs=settings.libraries,
                               device=settings.device or "cpu")
         return dataclasses.replace(built, fabric=garment.material)
 
@@ -202,8 +203,8 @@ def _fit(garment_spec: GarmentSpec, garment, body, fit_settings, settings: Gener
 
             if not settings.model_dir:
                 raise InvalidParameterError("guidance 'ism' needs a model: pass --model DIR, a local SD3 diffusers folder")
-            guidance = ISMGuidance.from_pretrained(settings.model_dir, garment_spec.geometry_description or garment_spec.description,
-                                                   device=fit_settings.device)
+            text = garment_spec.geometry_description or garment_spec.description
+            guidance = ISMGuidance.from_pretrained(settings.model_dir, text, device=fit_settings.device)
         fitted, report = fit_garment(garment, body, garment_spec, guidance=guidance, settings=fit_settings,
                                      progress=settings.progress)
         return fitted, report.to_dict()
