@@ -213,15 +213,15 @@ def _fit(garment_spec: GarmentSpec, garment, body, fit_settings, settings: Gener
 
 
 def _layered(specs: list[GarmentSpec], garments: list, settings: GenerateSettings) -> tuple[list, list[dict]]:
-    """The garments with the top moved outside the bottom where they overlap (worn untucked)."""
-    from tailor_warp.layering import outer_over_inner
+    """The garments with the top worn over the bottom or tucked in, where they overlap (see layering)."""
+    from tailor_warp.layering import layered_pair
 
     categories = [g.category for g in specs]
     if "upper" not in categories or "lower" not in categories:
         return garments, []
     top, bottom = categories.index("upper"), categories.index("lower")
     garments = list(garments)
-    garments[top], report = outer_over_inner(garments[top], garments[bottom], device=settings.device)
+    garments[top], garments[bottom], report = layered_pair(garments[top], garments[bottom], device=settings.device)
     return garments, [report.to_dict()]
 
 

@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from tailor_warp.layering import LAYER_GAP, outer_over_inner
+from tailor_warp.layering import LAYER_GAP, layered_pair, outer_over_inner
 from tailor_warp.types import Garment
 
 
-def _tube(radius: float, y0: float, y1: float, name: str, segments: int = 96, rows: int = 41) -> Garment:
-    """An open cylinder around the Y axis with outward-facing triangles."""
+def _tube(radius: float, y0: float, y1: float, name: str, segments: int = 96, rows: int = 41, flare: float = 0.0) -> Garment:
+    """An open cylinder around the Y axis with outward-facing triangles; a cone widening by
+    ``flare`` from the top ``y1`` down to ``y0`` if that is given."""
     theta = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
     ys = np.linspace(y0, y1, rows)
     t, y = np.meshgrid(theta, ys)
-    vertices = np.stack([radius * np.sin(t), y, radius * np.cos(t)], axis=-1).reshape(-1, 3)
+    r = radius + flare * (y1 - y) / (y1 - y0)
+    vertices = np.stack([r * np.sin(t), y, r * np.cos(t)], axis=-1).reshape(-1, 3)
     idx = np.arange(rows * segments).reshape(rows, segments)
     a, b = idx[:-1], np.roll(idx[:-1], -1, axis=1)
     c, d = idx[1:], np.roll(idx[1:], -1, axis=1)
@@ -58,3 +60,25 @@ def test_top_already_outside_is_left_alone():
     layered, report = outer_over_inner(outer, inner)
     assert report.moved_vertices == 0
     np.testing.assert_array_equal(layered.vertices, outer.vertices)
+
+
+def test_a_top_over_a_flared_skirt_is_tucked_in():
+    # the skirt flares from 15 cm at the waist (y = 1) to 40 cm at the hem: worn untucked, the
+    # top's lower 20 cm would have to flare out by up to 9 cm; tucked, the waistband moves 1.4 cm
+    skirt = _tube(0.15, 0.50, 1.00, "skirt_circle", flare=0.25)
+    top = _tube(0.16, 0.80, 1.30, "tanktop")
+    _, untucked = outer_over_inner(top, skirt)
+    layered_top, layered_skirt, report = layered_pair(top, skirt)
+    assert (report.outer, report.inner) == ("skirt_circle", "tanktop")
+    assert report.max_push < untucked.max_push
+    np.testing.assert_array_equal(layered_top.vertices, top.vertices)
+    waist = layered_skirt.vertices[:, 1] > 0.82  # the band around the top, less the rows beside its hem
+    assert (_radius(layered_skirt.vertices[waist]) >= 0.16 + LAYER_GAP - 0.16 * (1 - np.cos(np.pi / 96)) - 2e-4).all()
+
+
+def test_a_top_already_over_the_trousers_stays_untucked():
+    trousers = _tube(0.15, 0.60, 1.00, "trousers")
+    top = _tube(0.17, 0.90, 1.30, "tshirt")
+    layered_top, layered_trousers, report = layered_pair(top, trousers)
+    assert (report.outer, report.inner, report.moved_vertices) == ("tshirt", "trousers", 0)
+    np.testing.assert_array_equal(layered_trousers.vertices, trousers.vertices)
