@@ -19,6 +19,7 @@ from tailor_warp.kernels.collision import BodyMesh, body_mesh, closest_body_poin
 from tailor_warp.kernels.njf import NJFOperators, PoissonSystem, njf_operators, poisson_system
 from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, surface_topology
 from tailor_warp.kernels.torch_bridge import (
+    angle_barrier_loss,
     blocking_loss,
     collision_loss,
     jacobians_from_vertices,
@@ -57,4 +58,5 @@ __all__ = [
     "LAPLACIAN_KINDS",
     "laplacian_loss",
     "normal_consistency_loss",
+    "angle_barrier_loss",
 ]

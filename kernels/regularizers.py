@@ -7,6 +7,12 @@ differentiated too (the gradient is the exact one of the loss as written).
 
 L_nc = mean over pairs of faces sharing an edge of 1 - cos(n_1, n_2), with normals taken from
 each face's winding (all pairs at a non-manifold edge).
+
+L_angle = mean over faces of sum over corners of relu(cot theta - cot theta_0)^2, with
+cot theta = (a . b) / |a x b| for the corner's edge vectors a, b. Not in the paper: it is exactly
+zero while every corner is at least theta_0 and grows without bound as one closes, so it acts only
+on triangles the other losses squash (L_lap and L_nc see positions and normals, not angles). The
+cotangent is scale-free, so the term is the same in meters and in the fit's normalized frame.
 """
 
 
@@ -70,7 +76,7 @@ def surface_topology(vertices: np.ndarray, faces: np.ndarray, device: str | None
 
 @functools.cache
 def regularizer_kernels(scalar: type) -> dict[str, wp.Kernel]:
-    """Warp kernels for ``scalar`` positions: the two Laplacians, the squared-norm mean, and L_nc."""
+    """Warp kernels for ``scalar`` positions: the two Laplacians, the squared-norm mean, L_nc and L_angle."""
     vec3 = wp.types.vector(3, scalar)
 
     @wp.kernel(module="unique")
@@ -123,7 +129,24 @@ def regularizer_kernels(scalar: type) -> dict[str, wp.Kernel]:
         n2 = wp.normalize(wp.cross(vertices[g[1]] - vertices[g[0]], vertices[g[2]] - vertices[g[0]]))
         wp.atomic_add(loss, 0, scale * (scalar(1.0) - wp.dot(n1, n2)))
 
+    @wp.kernel(module="unique")
+    def angle_barrier(vertices: wp.array(dtype=vec3), faces: wp.array(dtype=wp.vec3i), cot_onset: scalar, scale: scalar,
+                      loss: wp.array(dtype=scalar)):
+        f = wp.tid()
+        tri = faces[f]
+        # |a x b| is twice the face area at every corner; the floor keeps a degenerate face finite
+        twice_area = wp.max(wp.length(wp.cross(vertices[tri[1]] - vertices[tri[0]], vertices[tri[2]] - vertices[tri[0]])),
+                            scalar(1.0e-12))
+        total = scalar(0.0)
+        for k in range(3):
+            c = vertices[tri[k]]
+            excess = wp.max(wp.dot(vertices[tri[(k + 1) % 3]] - c, vertices[tri[(k + 2) % 3]] - c) / twice_area - cot_onset,
+                            scalar(0.0))
+            total += excess * excess
+        wp.atomic_add(loss, 0, scale * total)
+
     return {
+        "angle_barrier": angle_barrier,
         "uniform": uniform_laplacian,
         "cotangent": cotangent_laplacian,
         "mean_squared_norm": mean_squared_norm,

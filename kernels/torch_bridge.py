@@ -9,6 +9,7 @@ so no synchronization is needed. Backward passes launch the Warp kernels' genera
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -319,11 +320,12 @@ def blocking_loss(points: torch.Tensor, cylinders: Cylinders) -> torch.Tensor:
 
 class _SymmetryLoss(torch.autograd.Function):
     @staticmethod
-    def forward(ctx, points):
-        x_max = points[:, 0].abs().max()
-        lo = torch.stack([-x_max, points[:, 1].min(), points[:, 2].min()])
-        hi = torch.stack([x_max, points[:, 1].max(), points[:, 2].max()])
-        bounds = torch.stack([lo, hi]).cpu().numpy().astype(np.float64)
+    def forward(ctx, points, bounds: np.ndarray | None):
+        if bounds is None:
+            x_max = points[:, 0].abs().max()
+            lo = torch.stack([-x_max, points[:, 1].min(), points[:, 2].min()])
+            hi = torch.stack([x_max, points[:, 1].max(), points[:, 2].max()])
+            bounds = torch.stack([lo, hi]).cpu().numpy().astype(np.float64)
         with _on_torch_stream(points.device):
             neighbours = wp.to_torch(nearest_mirror_neighbours(_wp(points, wp.vec3), bounds))
         inputs = [points, neighbours, 2.0 / len(points)]
@@ -332,12 +334,21 @@ class _SymmetryLoss(torch.autograd.Function):
 
     @staticmethod
     def backward(ctx, grad):
-        return _adjoint_loss(chamfer_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad)
+        return _adjoint_loss(chamfer_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad), None
 
 
-def symmetry_loss(points: torch.Tensor) -> torch.Tensor:
-    """L_sym: symmetric Chamfer distance (squared) between ``points`` and their mirror across x = 0."""
-    return _SymmetryLoss.apply(_loss_points(points, _warp_device(points), "points"))
+def symmetry_loss(points: torch.Tensor, bounds: np.ndarray | None = None) -> torch.Tensor:
+    """L_sym: symmetric Chamfer distance (squared) between ``points`` and their mirror across x = 0.
+
+    ``bounds`` (2, 3), a box around the points and their mirror images, sizes the neighbour
+    search; the result is exact for any box that holds them. Without it the box is read from the
+    points, a device-to-host copy that makes a CUDA caller wait for the GPU on every call.
+    """
+    if bounds is not None:
+        bounds = np.asarray(bounds, dtype=np.float64)
+        if bounds.shape != (2, 3) or not np.isfinite(bounds).all() or (bounds[1] < bounds[0]).any():
+            raise InvalidParameterError(f"symmetry bounds must be a finite (2, 3) box [low, high], got {bounds.tolist()}")
+    return _SymmetryLoss.apply(_loss_points(points, _warp_device(points), "points"), bounds)
 
 
 class _LaplacianLoss(torch.autograd.Function):
@@ -403,46 +414,64 @@ def laplacian_loss(vertices: torch.Tensor, topology: SurfaceTopology, kind: str 
     return _LaplacianLoss.apply(vertices, topology, kind)
 
 
-class _NormalConsistencyLoss(torch.autograd.Function):
+class _VertexLoss(torch.autograd.Function):
+    """A Warp kernel that sums a loss over ``dim`` threads from ``vertices`` and fixed ``rest``.
+
+    ``rest`` holds Warp arrays and scalars in the kernel's argument order after the vertices; the
+    gradient comes from the kernel's adjoint, with respect to the vertices only.
+    """
+
     @staticmethod
-    def forward(ctx, vertices, topology: SurfaceTopology):
-        kernel = regularizer_kernels(_scalar(vertices))["normal_consistency"]
-        vec3 = _vec3(vertices)
+    def forward(ctx, vertices, kernel: wp.Kernel, dim: int, rest: tuple):
         loss = torch.zeros(1, dtype=vertices.dtype, device=vertices.device)
-        pairs = topology.face_pairs
-        inputs = [_wp(vertices, vec3), _wp(topology.faces, wp.vec3i), _wp(pairs, wp.vec2i), 1.0 / max(len(pairs), 1)]
         with _on_torch_stream(vertices.device) as dev:
-            wp.launch(kernel, len(pairs), inputs=inputs, outputs=[_wp(loss)], device=dev)
+            wp.launch(kernel, dim, inputs=[_wp(vertices, _vec3(vertices)), *rest], outputs=[_wp(loss)], device=dev)
         ctx.save_for_backward(vertices)
-        ctx.topology = topology
+        ctx.state = (kernel, dim, rest)
         return loss[0]
 
     @staticmethod
     def backward(ctx, grad):
         (vertices,) = ctx.saved_tensors
-        topology = ctx.topology
-        kernel = regularizer_kernels(_scalar(vertices))["normal_consistency"]
+        kernel, dim, rest = ctx.state
         vec3 = _vec3(vertices)
-        pairs = topology.face_pairs
         grad_vertices = torch.zeros_like(vertices)
-        inputs = [_wp(vertices, vec3), _wp(topology.faces, wp.vec3i), _wp(pairs, wp.vec2i), 1.0 / max(len(pairs), 1)]
         with _on_torch_stream(vertices.device) as dev:
             wp.launch(
                 kernel,
-                len(pairs),
-                inputs=inputs,
+                dim,
+                inputs=[_wp(vertices, vec3), *rest],
                 outputs=[_wp(torch.zeros(1, dtype=vertices.dtype, device=vertices.device))],
-                adj_inputs=[_wp(grad_vertices, vec3), None, None, 0.0],
+                adj_inputs=[_wp(grad_vertices, vec3)] + [type(x)(0) if isinstance(x, float) else None for x in rest],
                 adj_outputs=[_wp(grad.reshape(1).to(vertices.dtype))],
                 adjoint=True,
                 device=dev,
             )
-        return grad_vertices, None
+        return grad_vertices, None, None, None
 
 
 def normal_consistency_loss(vertices: torch.Tensor, topology: SurfaceTopology) -> torch.Tensor:
     """L_nc = mean over adjacent face pairs of 1 - cos(n_1, n_2)."""
     _points3(vertices, "vertices")
-    if len(topology.face_pairs) == 0:
+    pairs = topology.face_pairs
+    if len(pairs) == 0:
         return vertices.sum() * 0.0
-    return _NormalConsistencyLoss.apply(vertices, topology)
+    kernel = regularizer_kernels(_scalar(vertices))["normal_consistency"]
+    rest = (_wp(topology.faces, wp.vec3i), _wp(pairs, wp.vec2i), 1.0 / len(pairs))
+    return _VertexLoss.apply(vertices, kernel, len(pairs), rest)
+
+
+def angle_barrier_loss(vertices: torch.Tensor, topology: SurfaceTopology, min_angle_deg: float) -> torch.Tensor:
+    """L_angle = mean over faces of sum over corners of relu(cot(angle) - cot(min_angle_deg))^2.
+
+    Zero while every corner is at least ``min_angle_deg``; see :mod:`tailor_warp.kernels.regularizers`.
+    """
+    _points3(vertices, "vertices")
+    if not 0.0 < min_angle_deg < 60.0:
+        raise InvalidParameterError(f"min_angle_deg must lie in (0, 60) degrees (a triangle's smallest angle), got {min_angle_deg}")
+    faces = topology.faces
+    if len(faces) == 0:
+        return vertices.sum() * 0.0
+    kernel = regularizer_kernels(_scalar(vertices))["angle_barrier"]
+    rest = (_wp(faces, wp.vec3i), 1.0 / math.tan(math.radians(min_angle_deg)), 1.0 / len(faces))
+    return _VertexLoss.apply(vertices, kernel, len(faces), rest)

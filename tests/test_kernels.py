@@ -352,7 +352,18 @@ def test_symmetry_loss_matches_brute_force(seed, device):
     for p in (surface, rng.uniform([0.5, 0, 0], [1.0, 0.3, 0.3], size=(800, 3))):
         p = p.astype(np.float32)
         loss = K.symmetry_loss(torch.as_tensor(p, device=device))
-        assert loss.item() == pytest.approx(chamfer_brute_force(p.astype(np.float64)), rel=1e-4)
+        expected = chamfer_brute_force(p.astype(np.float64))
+        assert loss.item() == pytest.approx(expected, rel=1e-4)
+        # a caller's box, here far larger than the cloud, sizes the search but not the result
+        box = np.array([[-3.0, -2, -2], [3, 2, 2]])
+        assert K.symmetry_loss(torch.as_tensor(p, device=device), bounds=box).item() == pytest.approx(expected, rel=1e-4)
+
+
+def test_symmetry_bounds_must_be_a_box():
+    p = torch.zeros((4, 3))
+    for bad in (np.zeros((3, 3)), np.array([[1.0, 0, 0], [0, 1, 1]]), np.array([[np.nan, 0, 0], [1, 1, 1]])):
+        with pytest.raises(InvalidParameterError, match=r"finite \(2, 3\) box"):
+            K.symmetry_loss(p, bounds=bad)
 
 
 def test_symmetric_points_have_zero_symmetry_loss():
@@ -399,6 +410,25 @@ def test_regularizer_values_match_references(name, device):
     uniform = uniform_laplacian_reference(v, f)
     assert K.laplacian_loss(t, topology, "uniform").item() == pytest.approx((uniform**2).sum(1).mean(), rel=1e-10)
     assert K.normal_consistency_loss(t, topology).item() == pytest.approx(normal_consistency_reference(v, f), rel=1e-10)
+    # an onset above most corners of these meshes, so that many terms are active
+    onset = 50.0
+    excess = np.maximum(1 / np.tan(igl.internal_angles(v, f)) - 1 / np.tan(np.radians(onset)), 0.0)
+    assert (excess > 0).mean() > 0.2
+    assert K.angle_barrier_loss(t, topology, onset).item() == pytest.approx((excess**2).sum(1).mean(), rel=1e-10)
+
+
+def test_angle_barrier_is_zero_above_its_onset_and_scale_free():
+    # triangle (0,0), (1,0), (1,h): corner 0 is 10 degrees, corner 1 is 90, corner 2 is 80
+    h = np.tan(np.radians(10.0))
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [1, h, 0], [0, 0, 1], [1, 0, 1], [0.5, 0.8, 1]])
+    f = np.array([[0, 1, 2], [3, 4, 5]])
+    topology = K.surface_topology(v, f, "cpu")
+    expected = (1 / np.tan(np.radians(10.0)) - 1 / np.tan(np.radians(18.0))) ** 2 / 2  # corner 0, mean of 2 faces
+    assert K.angle_barrier_loss(torch.as_tensor(v), topology, 18.0).item() == pytest.approx(expected, rel=1e-12)
+    assert K.angle_barrier_loss(torch.as_tensor(3.7 * v), topology, 18.0).item() == pytest.approx(expected, rel=1e-12)
+    assert K.angle_barrier_loss(torch.as_tensor(v), topology, 9.0).item() == 0.0
+    with pytest.raises(InvalidParameterError, match=r"\(0, 60\)"):
+        K.angle_barrier_loss(torch.as_tensor(v), topology, 75.0)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -410,6 +440,7 @@ def test_regularizer_gradients_match_finite_differences(seed):
     for kind in K.LAPLACIAN_KINDS:
         assert torch.autograd.gradcheck(lambda y: K.laplacian_loss(y, topology, kind), (x,))
     assert torch.autograd.gradcheck(lambda y: K.normal_consistency_loss(y, topology), (x,))
+    assert torch.autograd.gradcheck(lambda y: K.angle_barrier_loss(y, topology, 50.0), (x,))
 
 
 def test_unknown_laplacian_kind_is_rejected():
