@@ -35,19 +35,13 @@ DEFAULT_CACHE_DIR = Path(os.environ.get("TAILOR_CACHE_DIR", Path.home() / ".cach
 
 T = TypeVar("T")
 
-# Fit iterations and samples on the CPU: every hem and sleeve target of the 12 x 5 acceptance
-# table within 1.5 cm at 200 x 5 000 except long lengthenings (a skirt dropped 28 cm needs the
-# full 600, still 5-7 cm short at 300); 300 leaves room for moderate ones at ~30 s a garment.
-CPU_FIT = {"iterations": 300, "samples": 5_000}
-
 
 @dataclasses.dataclass(frozen=True)
 class GenerateSettings:
     """What ``generate`` runs with, beyond the prompt: backends, sizes and the cache.
 
-    ``fit_iterations`` and ``fit_samples`` default to the paper's 600 and 50 000 on CUDA and to
-    :data:`CPU_FIT` on the CPU, where the paper's settings cost about ten minutes a garment (one
-    Warp thread); ``sim_frames`` defaults to simcheck's 2 s at 60 fps. ``cache_dir=None`` uses ``TAILOR_CACHE_DIR`` or
+    ``fit_iterations`` and ``fit_samples`` default to the fit's own: 600 iterations, and the
+    paper's 50 000 samples on CUDA or 5 000 on the CPU (``FitSettings.samples_on``); ``sim_frames`` defaults to simcheck's 2 s at 60 fps. ``cache_dir=None`` uses ``TAILOR_CACHE_DIR`` or
     ``~/.cache/tailor-warp``; ``force`` recomputes every stage.
     """
 
@@ -183,9 +177,8 @@ def _fit_settings(settings: GenerateSettings, seed: int):
     from tailor_warp.devices import resolve_device
     from tailor_warp.fit import FitSettings
 
-    values: dict[str, Any] = {"seed": seed, "device": settings.device}
-    if resolve_device(settings.device) == "cpu":
-        values.update(CPU_FIT)
+    # resolved, so that the cache key (which holds these settings) tells a CPU fit from a CUDA one
+    values: dict[str, Any] = {"seed": seed, "device": resolve_device(settings.device)}
     if settings.fit_iterations is not None:
         values["iterations"] = settings.fit_iterations
     if settings.fit_samples is not None:

@@ -237,6 +237,12 @@ def test_fit_pushes_a_penetrating_garment_out(body):
     assert report.penetration_share <= 0.001
 
 
+def test_samples_default_to_the_papers_on_cuda_and_fewer_on_the_cpu():
+    assert FitSettings().samples_on("cuda:0") == 50_000  # Tailor, section 4.1
+    assert FitSettings().samples_on("cpu") == 5_000
+    assert FitSettings(samples=1234).samples_on("cpu") == FitSettings(samples=1234).samples_on("cuda") == 1234
+
+
 def test_bad_inputs_raise(body):
     g = skirt(body)
     spec = GarmentSpec(category="lower", template="tube")
@@ -244,6 +250,8 @@ def test_bad_inputs_raise(body):
         fit_garment(g, body, spec, guidance="clip", settings=FitSettings(iterations=1, samples=10))
     with pytest.raises(InvalidParameterError, match="negative"):
         fit_garment(g, body, spec, settings=FitSettings(iterations=-1))
+    with pytest.raises(InvalidParameterError, match="not positive"):
+        fit_garment(g, body, spec, settings=FitSettings(iterations=1, samples=0))
     g.vertices = g.vertices.copy()
     g.vertices[0, 0] = np.nan
     with pytest.raises(InvalidMeshError, match="NaN"):

@@ -2,7 +2,8 @@
 
 The garment is the ``--template`` (tshirt by default) built for the average Anny body, with a hem
 and sleeve target when the template has them; the fit runs ``--iterations`` (600) with
-``--samples`` surface samples per iteration (the paper's 50 000 by default). Timed: the whole of
+``--samples`` surface samples per iteration (by default the fit's own: the paper's 50 000 on
+CUDA, 5 000 on the CPU, see ``FitSettings.samples_on``). Timed: the whole of
 ``fit_garment`` (setup, factorization, iterations, the report), after one untimed 2-iteration fit
 that compiles the Warp kernels. Torch runs one thread, like Warp's CPU backend (on a shared
 machine more threads only contend). ``seconds_per_iteration`` divides the whole time by the
@@ -17,7 +18,7 @@ import argparse
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--template", default="tshirt", help="template to fit (default: %(default)s)")
     parser.add_argument("--iterations", type=int, default=600, help="iterations (default: %(default)s)")
-    parser.add_argument("--samples", type=int, default=50_000, help="surface samples per iteration (default: %(default)s)")
+    parser.add_argument("--samples", type=int, help="surface samples per iteration (default: 50000 on CUDA, 5000 on the CPU)")
     parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA when available)")
 
 
@@ -46,7 +47,7 @@ def measure(args: argparse.Namespace) -> dict:
         "template": garment.template,
         "vertices": len(garment.vertices),
         "iterations": report.iterations,
-        "samples": args.samples,
+        "samples": report.samples,
         "seconds": round(report.seconds, 3),
         "seconds_per_iteration": round(report.seconds / max(report.iterations, 1), 4),
         "device": device,

@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", metavar="DIR", help="local diffusers Stable Diffusion 3 folder (for --guidance ism)")
     parser.add_argument("--prompt", help="text for ISM (default: the spec's geometry description or description)")
     parser.add_argument("--iters", type=int, default=600, metavar="N", help="optimization iterations (default 600)")
-    parser.add_argument("--samples", type=int, default=50_000, metavar="N", help="surface samples per iteration (default 50000)")
+    parser.add_argument("--samples", type=int, metavar="N", help="surface samples per iteration (default: 50000 on CUDA, 5000 on the CPU)")
     parser.add_argument("--id", metavar="ID", help="garment name in the avatar (default: the template name)")
     parser.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when available)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the samples and views")

@@ -3,14 +3,15 @@
 Adam over the per-face Jacobians J of the garment minimizes
 
     L = lambda_g L_guidance + lambda_coll L_coll + lambda_blk L_blk + lambda_sym L_sym
-        + lambda_lap L_lap + lambda_nc L_nc
+        + lambda_lap L_lap + lambda_nc L_nc + lambda_angle L_angle
 
 with vertices recovered from J by the template's prefactored Poisson system each iteration (plus one
 optimized translation of the whole garment, see ``FitSettings.free_translation``), so the topology
 and the UVs come out exactly as they went in: only positions change. As in the paper,
 everything happens in a frame where the garment spans [-1, 1] (the body gets the same transform),
 which is what the paper's loss weights and eps = 0.005 are tuned for. The frame keeps x = 0 fixed,
-so the symmetry plane stays the mirror plane of L_sym.
+so the symmetry plane stays the mirror plane of L_sym. L_angle, not in the paper, keeps the fitted
+triangles' corners from closing (see ``FitSettings`` and :mod:`tailor_warp.kernels.regularizers`).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from tailor_warp.fit.report import (
 from tailor_warp.fit.settings import MEASURE_WEIGHT, FitSettings
 from tailor_warp.fit.targets import resolve_targets
 from tailor_warp.kernels import (
+    angle_barrier_loss,
     blocking_loss,
     body_mesh,
     collision_loss,
@@ -61,6 +63,8 @@ from tailor_warp.types import Body, Garment
 log = logging.getLogger(__name__)
 
 REPORT_SAMPLES = 50_000
+# a NaN, once in the Jacobians, stays there: a diverged fit is caught within this many iterations
+DIVERGENCE_CHECK_EVERY = 25
 
 
 class Guidance(Protocol):
@@ -88,7 +92,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     settings = settings or FitSettings()
     if settings.iterations < 0:
         raise InvalidParameterError(f"fit iterations {settings.iterations} is negative: expected 0 or more")
-    if settings.samples < 1:
+    if settings.samples is not None and settings.samples < 1:
         raise InvalidParameterError(f"fit samples {settings.samples} is not positive: expected at least 1")
     if settings.symmetry not in ("vertices", "samples"):
         raise InvalidParameterError(f"symmetry points {settings.symmetry!r} are unknown: expected 'vertices' or 'samples'")
@@ -97,6 +101,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     if not np.isfinite(garment.vertices).all():
         raise InvalidMeshError(f"garment {garment.name!r} has NaN or infinite vertices: expected finite coordinates")
     device = resolve_device(settings.device)
+    settings = dataclasses.replace(settings, samples=settings.samples_on(device))
     started = time.perf_counter()
 
     template = np.asarray(garment.vertices, dtype=np.float64)
@@ -131,6 +136,10 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     symmetric = garment_spec.symmetric_geometry
     # the vertex Chamfer is exact only on a mesh that is its own mirror image (every vertex has a partner)
     mirror_vertices = settings.symmetry == "vertices" and bool((np.asarray(garment.mirror) >= 0).all())
+    # L_sym's neighbour search box, fixed so no iteration reads the points back: the template's
+    # box (it spans [-1, 1]) with room for the fit to grow it by half
+    extent = np.abs(normalized).max(0)
+    symmetry_box = 1.5 * np.stack([-extent, extent])
 
     terms: dict[str, torch.Tensor] = {}
     with _progress(progress, settings.iterations, garment.name) as advance:
@@ -143,13 +152,17 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
                 "blk": settings.lambda_blk * blocking_loss(points, blockers),
                 "lap": settings.lambda_lap * laplacian_loss(v, topology, kind=settings.laplacian),
                 "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
+                "angle": settings.lambda_angle * angle_barrier_loss(v, topology, settings.angle_barrier_deg),
             }
             if symmetric:
-                terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points)
+                terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points, bounds=symmetry_box)
             loss = sum(terms.values())
-            if not torch.isfinite(loss):
-                raise InvalidMeshError(f"fit of {garment.name!r} diverged at iteration {it} (loss {loss.item()}): "
-                                       "check the garment is roughly aligned with the body")
+            # Reading the loss waits for the device, which on CUDA would stall every iteration's
+            # launches; look every DIVERGENCE_CHECK_EVERY iterations (the first one included).
+            if it % DIVERGENCE_CHECK_EVERY == 0 or it == settings.iterations - 1:
+                if not torch.isfinite(loss):
+                    raise InvalidMeshError(f"fit of {garment.name!r} diverged by iteration {it} (loss {loss.item()}): "
+                                           "check the garment is roughly aligned with the body")
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

@@ -108,17 +108,18 @@ class GarmentMeasures:
 
 
 def _arc_position(point: torch.Tensor, arm: torch.Tensor) -> torch.Tensor:
-    """Arc length from ``arm[0]`` of ``point`` projected onto the polyline ``arm`` (shoulder, elbow, wrist)."""
-    best, offset = None, arm.new_zeros(())
-    for a, b in zip(arm[:-1], arm[1:]):
-        axis = b - a
-        length = axis.norm()
-        t = ((point - a) * axis).sum() / length  # distance along this bone, unclamped
-        distance = (point - (a + axis * (t / length).clamp(0, 1))).norm()
-        if best is None or distance < best[0]:
-            best = (distance, offset + t)
-        offset = offset + length
-    return best[1]
+    """Arc length from ``arm[0]`` of ``point`` projected onto the polyline ``arm`` (shoulder, elbow, wrist).
+
+    The bone nearest the point is picked on the device (no Python branch on a tensor), so a fit
+    iteration on CUDA never waits for the GPU here.
+    """
+    a, b = arm[:-1], arm[1:]
+    axis = b - a
+    length = axis.norm(dim=1)
+    t = ((point - a) * axis).sum(1) / length  # distance along each bone, unclamped
+    distance = (point - (a + axis * (t / length).clamp(0, 1)[:, None])).norm(dim=1)
+    start = torch.cat([length.new_zeros(1), length.cumsum(0)[:-1]])
+    return (start + t)[distance.argmin()]
 
 
 def target_errors(measured: dict[str, torch.Tensor], targets: list[Target], hem_perimeter0: float) -> dict[str, torch.Tensor]:

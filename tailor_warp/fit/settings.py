@@ -9,6 +9,14 @@ from dataclasses import dataclass
 # lambda_coll; the targets then hold to a few millimetres without overriding collisions.
 MEASURE_WEIGHT = 1e5
 
+# Surface samples per iteration when FitSettings.samples is None: the paper's 50 000 on CUDA, and
+# 5 000 on the CPU, where Warp runs one thread: `tailor bench fit` (t-shirt, 600 iterations) took
+# 101 s at 50 000 and 29 s at 5 000 on this project's 2-core machine, with every target met and
+# the min angle 25.7 deg either way (collision and blocking are sampled; L_sym, L_lap, L_nc and
+# L_angle see every vertex whatever the sample count).
+PAPER_SAMPLES = 50_000
+CPU_SAMPLES = 5_000
+
 
 @dataclass(frozen=True)
 class FitSettings:
@@ -17,6 +25,8 @@ class FitSettings:
     Distances (``eps``) are in the normalized frame where the garment spans [-1, 1]. The paper's
     values: lambda_coll 5e5, lambda_blk 1e5, lambda_lap = lambda_nc 2e4, lambda_sym 5e5 (when the
     geometry is symmetric), eps 0.005, 50 000 samples, Adam at lr 0.002 for 600 iterations.
+    ``samples=None`` takes the paper's 50 000 on CUDA and ``CPU_SAMPLES`` on the CPU (see
+    :meth:`samples_on`).
     ``symmetry`` says which points L_sym's Chamfer distance compares with their mirror images:
     the paper's surface samples (``"samples"``) or the mesh's own vertices (``"vertices"``, the
     default). Sample Chamfer never reaches zero: each sample's mirror image lands between random
@@ -29,22 +39,39 @@ class FitSettings:
     ``free_translation`` adds one translation of the whole garment to the optimized variables:
     the Jacobians fix the shape only up to translation, and the Poisson solve pins it by keeping
     the centroid, so lengthening a skirt by 20 cm would otherwise lift its waist by about 10.
+    ``lambda_angle`` weighs L_angle (:func:`tailor_warp.kernels.angle_barrier_loss`), which is zero while every
+    fitted corner is at least ``angle_barrier_deg`` and grows as cot(angle) past it. It is not in
+    the paper. Without it the fit squashes a few boundary-edge triangles at the armholes and
+    shoulder straps, where L_coll pushes the open edge off the body while nothing resists shear
+    (L_lap and L_nc see positions and normals, not angles): at 300 iterations x 5 000 samples a
+    34 degree jumpsuit face at the armhole ended at 13.9 degrees on the "older female" body,
+    under the 15 degree acceptance limit; without L_coll it ended at 16.1, without the targets,
+    L_lap or L_nc still at 13.7-14.0. Starting the barrier at 18 degrees leaves every other face
+    (templates start at 20-28 degrees) untouched and stops squashed ones short of 15.
     ``lambda_guidance`` scales the guidance loss; None means 1 for ISM (Eq. 1 has no weight) and
     ``MEASURE_WEIGHT`` for measurement targets.
     """
 
     iterations: int = 600
     lr: float = 0.002
-    samples: int = 50_000
+    samples: int | None = None
     eps: float = 0.005
     lambda_coll: float = 5e5
     lambda_blk: float = 1e5
     lambda_sym: float = 5e5
     lambda_lap: float = 2e4
     lambda_nc: float = 2e4
+    lambda_angle: float = 1e6
+    angle_barrier_deg: float = 18.0
     lambda_guidance: float | None = None
     laplacian: str = "uniform"
     symmetry: str = "vertices"
     free_translation: bool = True
     seed: int = 0
     device: str | None = None
+
+    def samples_on(self, device: str) -> int:
+        """Surface samples per iteration on ``device``: ``samples``, or the device's default."""
+        if self.samples is not None:
+            return self.samples
+        return CPU_SAMPLES if device == "cpu" else PAPER_SAMPLES
