@@ -13,10 +13,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+import warp as wp
 
 from tailor_warp.bench.sim import capsule_surface
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.sim import FABRICS, READY, DrapeSettings, fabric_named, simcheck
+from tailor_warp.sim.drape import Cloth, drape
 from tailor_warp.sim.fabrics import POISSON_RATIO, newton_cloth_params
 from tailor_warp.sim.intersections import edge_crossings, layer_crossings, unique_edges
 from tailor_warp.sim.metrics import triangle_strain
@@ -149,6 +151,19 @@ def test_relaxed_synthetic_garment_is_ready_and_settles_on_the_body():
     step = np.linalg.norm(np.diff(result.positions["hood"][-FAST.settle_frames - 1 :], axis=0), axis=2)
     assert (100.0 * (step > 3e-4).mean(axis=1) <= 1.5).all()
     assert json.loads(json.dumps(report.to_dict()))["verdict"] == READY
+
+
+@pytest.mark.skipif(not wp.is_cuda_available(), reason="needs a CUDA device")
+def test_cuda_graph_replay_drapes_as_eager_launches_do():
+    body, g = synthetic_body(), hood()
+    cloth = [Cloth("hood", g.vertices, g.faces, fabric_named("cotton"))]
+    settings = replace(FAST, stop_when_settled=False)
+    replayed = drape(body.vertices, body.faces, cloth, settings, device="cuda:0", progress=False)
+    eager = drape(body.vertices, body.faces, cloth, replace(settings, cuda_graph=False), device="cuda:0", progress=False)
+    assert replayed.frames == eager.frames == FAST.frames
+    # the same launches in the same order; only atomics' summation order may differ
+    assert np.abs(replayed.positions[0] - eager.positions[0]).max() < 1e-4
+    assert replayed.positions[0][-1, :, 1].max() == pytest.approx(1.453, abs=1.5e-3)  # fell onto the dome
 
 
 def test_two_layers_drape_together_without_crossing():

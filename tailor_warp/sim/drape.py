@@ -103,6 +103,13 @@ class DrapeSettings:
     # stop when a particle moves faster than this [m/s]: falling 2 s reaches 20 m/s, nothing in a
     # drape on a standing body should come near it
     explosion_speed: float = 30.0
+    # CUDA: after the gravity ramp, record one frame's substeps as a CUDA graph and replay it.
+    # Eager launching costs ~14 ms of Python per Style3D substep whatever the garment's size (on
+    # an H100 a 10k-particle drape ran 34 ms a frame, half as fast as real time), and a frame's
+    # work is the same every frame once gravity is constant. Not used with a moving body
+    # (``arms_down``: host-side refits), with an odd substep count (the graph would end on the
+    # other state buffer) or when self-contact detection is not on the same substeps every frame.
+    cuda_graph: bool = True
     # optional kinematic pose change of the body (A-pose -> arms down) over the first half of the
     # drape, driven by the skeleton; off by default because it costs a BVH refit per substep
     arms_down: bool = False
@@ -309,6 +316,13 @@ def _solver(model, settings: DrapeSettings):
     )
 
 
+def _can_replay_frames(settings: DrapeSettings, device: str, static_body: bool) -> bool:
+    """Whether every frame after the gravity ramp launches the same work (see ``cuda_graph``)."""
+    same_detections = not settings.self_contact or settings.substeps % settings.self_contact_interval == 0
+    return (settings.cuda_graph and static_body and settings.substeps % 2 == 0 and same_detections
+            and wp.get_device(device).is_cuda and wp.is_mempool_enabled(device))
+
+
 def drape(
     body_vertices: np.ndarray,
     body_faces: np.ndarray,
@@ -356,28 +370,42 @@ def drape(
     settled, static_run = None, 0
     collision = solver.collision if settings.solver == "style3d" else None
     broad_phase = collision.frame_begin if collision is not None else None
+
+    def simulate_frame(frame: int) -> None:
+        nonlocal state0, state1
+        if settings.solver == "style3d" and settings.self_contact:
+            solver.rebuild_bvh(state0)  # Style3D refits its self-contact BVH per step; rebuild per frame
+        for sub in range(settings.substeps):
+            if collision is not None:
+                # Style3D runs its broad phase at the start of every step; skip it between detections
+                detect = (frame * settings.substeps + sub) % settings.self_contact_interval == 0
+                collision.frame_begin = broad_phase if detect else _no_broad_phase
+            if body_frames is not None:
+                s = (frame * settings.substeps + sub + 1) / (settings.frames * settings.substeps)
+                body_mesh.mesh.points.assign(np.asarray(body_frames(s), dtype=np.float32))
+                body_mesh.mesh.refit()
+            state0.clear_forces()
+            pipeline.collide(state0, contacts)
+            solver.step(state0, state1, control, contacts, dt)
+            state0, state1 = state1, state0
+            if velocity_scale < 1.0:
+                wp.launch(_scale_velocities, model.particle_count, inputs=[state0.particle_qd, velocity_scale], device=device)
+
+    graph, use_graph = None, _can_replay_frames(settings, device, body_frames is None)
     with _frame_progress(settings.frames, enabled=progress) as advance:
         for frame in range(settings.frames):
             if frame <= settings.gravity_ramp_frames:
                 model.set_gravity(gravity * min(1.0, (frame + 1) / (settings.gravity_ramp_frames + 1)))
                 solver.notify_model_changed(newton.ModelFlags.MODEL_PROPERTIES)
-            if settings.solver == "style3d" and settings.self_contact:
-                solver.rebuild_bvh(state0)  # Style3D refits its self-contact BVH per step; rebuild per frame
-            for sub in range(settings.substeps):
-                if collision is not None:
-                    # Style3D runs its broad phase at the start of every step; skip it between detections
-                    detect = (frame * settings.substeps + sub) % settings.self_contact_interval == 0
-                    collision.frame_begin = broad_phase if detect else _no_broad_phase
-                if body_frames is not None:
-                    s = (frame * settings.substeps + sub + 1) / (settings.frames * settings.substeps)
-                    body_mesh.mesh.points.assign(np.asarray(body_frames(s), dtype=np.float32))
-                    body_mesh.mesh.refit()
-                state0.clear_forces()
-                pipeline.collide(state0, contacts)
-                solver.step(state0, state1, control, contacts, dt)
-                state0, state1 = state1, state0
-                if velocity_scale < 1.0:
-                    wp.launch(_scale_velocities, model.particle_count, inputs=[state0.particle_qd, velocity_scale], device=device)
+                simulate_frame(frame)
+            elif use_graph:
+                if graph is None:
+                    with wp.ScopedCapture(device=device) as capture:  # records the frame, runs nothing
+                        simulate_frame(frame)
+                    graph = capture.graph
+                wp.capture_launch(graph)
+            else:
+                simulate_frame(frame)
             q = state0.particle_q.numpy()
             qd = state0.particle_qd.numpy().astype(np.float64)
             v2 = np.einsum("ij,ij->i", qd, qd)
