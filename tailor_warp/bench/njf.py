@@ -147,6 +147,8 @@ def _warp_step(gv, gf, bv, bf, samples: int, device: str, chosen: list[str]):
     cyl = blocking_cylinders()
     jac = K.jacobians_from_vertices(system, torch.as_tensor(gv, dtype=torch.float32, device=device)).requires_grad_()
     optimizer = torch.optim.Adam([jac], lr=0.002)
+    extent = np.abs(gv).max(0)
+    box = 1.5 * np.stack([-extent, extent])  # as the fit does: no read-back of the points per step
 
     def step(it: int) -> None:
         v = K.vertices_from_jacobians(system, jac)
@@ -154,7 +156,7 @@ def _warp_step(gv, gf, bv, bf, samples: int, device: str, chosen: list[str]):
         terms = {
             "collision": lambda: K.collision_loss(points, body_mesh, EPS),
             "blocking": lambda: K.blocking_loss(points, cyl),
-            "symmetry": lambda: K.symmetry_loss(points),
+            "symmetry": lambda: K.symmetry_loss(points, bounds=box),
             "laplacian": lambda: K.laplacian_loss(v, topology, "uniform"),
             "normal": lambda: K.normal_consistency_loss(v, topology),
         }
