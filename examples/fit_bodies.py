@@ -9,7 +9,7 @@ targets within 1.5 cm, no angle under 15 degrees and no flipped faces.
 Run:
 
     python examples/fit_bodies.py [--templates dress_aline_maxi] [--fit '{"length": "midi"}'] [--iterations 600]
-    python examples/fit_bodies.py --templates all --iterations 300
+    python examples/fit_bodies.py --templates all --json table.json
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def main() -> None:
     parser.add_argument("--templates", default="dress_aline_maxi", help="comma-separated names, or 'all'")
     parser.add_argument("--fit", help="GarmentSpec.fit as JSON (default: FITS[template])")
     parser.add_argument("--iterations", type=int, default=600)
-    parser.add_argument("--samples", type=int, default=5000)
+    parser.add_argument("--samples", type=int, help="default: the fit's own (5000 on the CPU, 50000 on CUDA)")
     parser.add_argument("--json", help="also write the reports to this file")
     args = parser.parse_args()
 
