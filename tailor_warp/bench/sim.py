@@ -8,7 +8,10 @@ body contact and self-contact work. The drape uses the default :class:`DrapeSett
 kernel compilation is not counted. The drape runs all ``--frames`` (it does not stop once settled)
 and reports the frame it settled at. Keys: particles, frames, seconds, ms_per_frame, device, body,
 solver, settled_frame, plus cpu_seconds (this process's user + system time over the drape) and the
-1-minute load average, since the CPU may be shared and wall time alone then says little.
+1-minute load average, since the CPU may be shared and wall time alone then says little. On
+CUDA frames after the gravity ramp replay a CUDA graph (``DrapeSettings.cuda_graph``);
+``--compare-eager`` adds eager_seconds and speedup_over_eager, the same drape with every substep
+launched from Python, run in the same process.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--solver", default="style3d", help="style3d (default) or vbd")
     parser.add_argument("--synthetic-body", action="store_true", help="use the synthetic capsule body even if Anny is available")
     parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N")
+    parser.add_argument("--compare-eager", action="store_true",
+                        help="CUDA: also time the drape without its CUDA graph (every substep launched from Python)")
 
 
 def _ring_strip(n0: int, a0: float, n1: int, a1: float, o0: int, o1: int) -> list[list[int]]:
@@ -140,4 +145,7 @@ def measure(args: argparse.Namespace) -> list[dict]:
             "cpu_seconds": round(cpu, 2),
             "load_average_1min": round(os.getloadavg()[0], 2),
         })
+        if args.compare_eager:
+            eager = drape(bv, bf, cloth, replace(settings, cuda_graph=False), device=device, progress=False)
+            rows[-1].update(eager_seconds=round(eager.seconds, 3), speedup_over_eager=round(eager.seconds / run.seconds, 2))
     return rows
