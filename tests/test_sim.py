@@ -161,8 +161,9 @@ def test_cuda_graph_replay_drapes_as_eager_launches_do():
     replayed = drape(body.vertices, body.faces, cloth, settings, device="cuda:0", progress=False)
     eager = drape(body.vertices, body.faces, cloth, replace(settings, cuda_graph=False), device="cuda:0", progress=False)
     assert replayed.frames == eager.frames == FAST.frames
-    # the same launches in the same order; only atomics' summation order may differ
-    assert np.abs(replayed.positions[0] - eager.positions[0]).max() < 1e-4
+    # the same launches in the same order; only atomics' summation order differs, which contact
+    # grows to about 0.1 mm over 40 frames (0.13 mm on an H100)
+    assert np.abs(replayed.positions[0] - eager.positions[0]).max() < 1e-3
     assert replayed.positions[0][-1, :, 1].max() == pytest.approx(1.453, abs=1.5e-3)  # fell onto the dome
 
 
