@@ -1,0 +1,34 @@
+#!/bin/bash
+# Prepare what the GPU benchmarks need on the device machine, which has torch but none of our
+# other packages and reaches no registry. Run in the project root (with make install done):
+#     bash benchmarks/gpu/pack.sh
+# It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 52 MiB, so that one call
+# carries one with the project tree) and .dev/gpu (our wheel, the average body's pickle, and this
+# folder's scripts). Then, one device call right after another (the machine stays warm 30 s):
+#     k = 1 ... N-1:  carry [".dev/gpu-parts/part-k"]
+#                     mkdir -p .dev/recv && cp .dev/gpu-parts/part-k/* .dev/recv/
+#     last:           carry [".dev/gpu-parts/part-N", ".dev/gpu"]
+#                     mkdir -p .dev/recv && cp .dev/gpu-parts/part-N/* .dev/recv/ && bash .dev/gpu/run.sh install tests njf
+#     then:           bash .dev/gpu/run.sh sim vbd fit ncu   (each call has 10 minutes at most)
+# run.sh writes its results under $OUT.
+set -euo pipefail
+py=.venv/bin/python
+version() { $py -c "import importlib.metadata as m; print(m.version('$1'))"; }
+rm -rf .dev/gpu-parts .dev/gpu && mkdir -p .dev/gpu-parts/dl .dev/gpu-parts/split .dev/gpu
+$py -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
+  --platform manylinux_2_28_x86_64 --platform manylinux_2_27_x86_64 --platform manylinux_2_17_x86_64 \
+  --platform manylinux2014_x86_64 -d .dev/gpu-parts/dl \
+  "warp-lang==$(version warp-lang)" "newton==$(version newton)" "cholespy==$(version cholespy)" \
+  "libigl==$(version libigl)" "trimesh==$(version trimesh)"
+for w in .dev/gpu-parts/dl/*.whl; do split -b 50M -d -a 3 "$w" ".dev/gpu-parts/split/$(basename "$w")."; done
+part=1; used=0; limit=$((52 * 1024 * 1024)); mkdir -p .dev/gpu-parts/part-1
+for f in .dev/gpu-parts/split/*; do
+  size=$(stat -c %s "$f")
+  if (( used + size > limit )); then part=$((part + 1)); used=0; mkdir -p ".dev/gpu-parts/part-$part"; fi
+  mv "$f" ".dev/gpu-parts/part-$part/"; used=$((used + size))
+done
+rm -rf .dev/gpu-parts/dl .dev/gpu-parts/split
+$py -m pip wheel -q --no-deps --no-build-isolation -w .dev/gpu . > /dev/null
+$py -c "import pickle, sys; from tailor_warp.body import build_body; open(sys.argv[1], 'wb').write(pickle.dumps(build_body()))" .dev/gpu/body.pkl
+cp benchmarks/gpu/run.sh benchmarks/gpu/with_body.py .dev/gpu/
+echo "carry .dev/gpu-parts/part-1 ... part-$part one per call, then .dev/gpu:"; du -sh .dev/gpu-parts/part-* .dev/gpu | sed 's/^/  /'

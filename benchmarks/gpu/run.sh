@@ -1,0 +1,56 @@
+#!/bin/bash
+# The GPU figures of benchmarks/README.md, on the device machine (see pack.sh for the set-up).
+# Usage, in the project root there: bash .dev/gpu/run.sh STAGE ... with stages
+#   install  reassemble the wheel pieces carried into .dev/recv and install them into .dev/site
+#   retail   reinstall our wheel from .dev/gpu after a code change (carry .dev/gpu again)
+#   tests    the device-parametrized kernel and drape tests on cuda:0
+#   njf sim vbd fit ncu   the benchmarks (ncu: DRAM bytes and kernel time of one 40k-vertex NJF step)
+# Each stage writes its output under $OUT.
+export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
+R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
+for stage in "$@"; do case $stage in
+install)
+  cd .dev && mkdir -p wheels site
+  for first in recv/*.whl.000; do name=$(basename "$first" .000); cat recv/"$name".* > wheels/"$name"; done
+  cp gpu/*.whl wheels/
+  python3 -m pip install -q --no-index --no-deps --no-compile --upgrade --target site wheels/*.whl 2>&1 | tail -2
+  cd ..
+  nvidia-smi --query-gpu=name,memory.total,clocks.max.memory,driver_version --format=csv | tee $OUT/gpu.txt
+  python3 -c "import warp as wp, torch; wp.init(); print(wp.get_devices(), torch.cuda.get_device_name(), torch.__version__)" 2>&1 | tail -2 | tee -a $OUT/gpu.txt ;;
+retail)  # the project wheel again, after a code change
+  python3 -m pip install -q --no-index --no-deps --no-compile --upgrade --target .dev/site .dev/gpu/*.whl 2>&1 | tail -2 ;;
+tests)
+  REPO=$PWD; (cd /tmp && timeout 300 python3 -m pytest $REPO/tests/test_kernels.py $REPO/tests/test_sim.py -k "cuda or relaxed" -q -p no:cacheprovider --rootdir=$REPO) 2>&1 | tail -25 | tee $OUT/tests.txt ;;
+njf)
+  timeout 240 python3 $R njf --device cuda --steps 5 --warmup 2 2>&1 | grep -E '^\{|Error|error' | tee $OUT/njf.jsonl
+  timeout 120 python3 $R njf --device cuda --steps 5 --warmup 2 --no-reference --samples 200000 2>&1 | grep -E '^\{|Error' | tee -a $OUT/njf.jsonl ;;
+sim)
+  timeout 400 python3 $R sim --device cuda --particles 5000,10000,20000 --compare-eager 2>&1 | grep -E '^\{|Error|error' | tee $OUT/sim.jsonl ;;
+vbd)
+  timeout 200 python3 $R sim --device cuda --solver vbd --particles 5000 --frames 60 2>&1 | grep -E '^\{|Error|error' | tee $OUT/vbd.jsonl ;;
+fit)
+  timeout 300 python3 $R fit --device cuda 2>&1 | grep -E '^\{|Error|error' | tee $OUT/fit.jsonl
+  timeout 200 python3 $R fit --device cuda --template skirt_aline 2>&1 | grep -E '^\{|Error' | tee -a $OUT/fit.jsonl ;;
+ncu)
+  n=40000
+  timeout 300 ncu --nvtx --nvtx-include "njf step/" --csv --metrics dram__bytes_read.sum,dram__bytes_write.sum,gpu__time_duration.sum \
+    python3 $R njf --device cuda --vertices $n --steps 1 --warmup 2 --no-reference > $OUT/ncu_$n.csv 2>$OUT/ncu_$n.err
+  tail -3 $OUT/ncu_$n.err
+  python3 - $OUT/ncu_$n.csv $n <<'PY' 2>&1 | tee $OUT/ncu_summary.txt
+import csv, sys, collections
+rows = list(csv.reader(open(sys.argv[1])))
+h = next(i for i, r in enumerate(rows) if "Kernel Name" in r)
+head, rows = rows[h], [r for r in rows[h + 1:] if len(r) == len(rows[h])]
+name, metric, value, unit = (head.index(k) for k in ("Kernel Name", "Metric Name", "Metric Value", "Metric Unit"))
+tot = collections.Counter(); per = collections.defaultdict(collections.Counter)
+scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "byte": 1, "Kbyte": 1e3, "Mbyte": 1e6, "Gbyte": 1e9, "nsecond": 1e-9, "usecond": 1e-6, "msecond": 1e-3, "second": 1}
+for r in rows:
+    v = float(r[value].replace(",", "")) * scale.get(r[unit], 1)
+    tot[r[metric]] += v; per[r[name][:60]][r[metric]] += v
+b = tot["dram__bytes_read.sum"] + tot["dram__bytes_write.sum"]; t = tot["gpu__time_duration.sum"]
+print(f"vertices={sys.argv[2]} kernels={len(rows)//3} dram_bytes={b:.4g} kernel_time_s={t:.4g} kernel_bw_GBps={b/t/1e9:.1f}")
+for k, m in sorted(per.items(), key=lambda kv: -kv[1]["gpu__time_duration.sum"])[:10]:
+    print(f"  {k}: {m['gpu__time_duration.sum']*1e3:.3f} ms, {(m['dram__bytes_read.sum']+m['dram__bytes_write.sum'])/1e6:.2f} MB")
+PY
+  ;;
+esac; done
