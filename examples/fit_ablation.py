@@ -17,7 +17,7 @@ L_coll the penetration share rises; without L_blk the blocked share rises.
 
 Run (about 2 minutes a fit on a laptop CPU at the defaults below):
 
-    python examples/fit_ablation.py [--iterations 600] [--samples 5000] [--json out.json]
+    python examples/fit_ablation.py [--iterations 600] [--samples N] [--json out.json]
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ PINNED = {"pinned": {"free_translation": False}, "pinned no L_blk": {"free_trans
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=600)
-    parser.add_argument("--samples", type=int, default=5000)
+    parser.add_argument("--samples", type=int, help="default: the fit's own (5000 on the CPU, 50000 on CUDA)")
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args()
 
