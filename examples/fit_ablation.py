@@ -44,14 +44,11 @@ def main() -> None:
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args()
 
-    import torch
-
     from tailor_warp.body import build_body
     from tailor_warp.fit import FitSettings, fit_garment
     from tailor_warp.garments import build_garment
     from tailor_warp.spec import GarmentSpec
 
-    torch.set_num_threads(1)
     body = build_body()
     rows = []
     print(f"{'template':<13} {'variant':<15} {'pen >2mm %':>10} {'max mm':>7} {'blocked %':>9}  targets (error cm)")

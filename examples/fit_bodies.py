@@ -51,14 +51,11 @@ def main() -> None:
     parser.add_argument("--json", help="also write the reports to this file")
     args = parser.parse_args()
 
-    import torch
-
     from tailor_warp.body import build_body
     from tailor_warp.fit import FitSettings, fit_garment
     from tailor_warp.garments import build_garment
     from tailor_warp.spec import BodySpec, GarmentSpec
 
-    torch.set_num_threads(1)
     templates = list(FITS) if args.templates == "all" else args.templates.split(",")
     bodies = {name: build_body(BodySpec(**fields)) for name, fields in BODIES.items()}
     rows = []

@@ -237,6 +237,27 @@ def test_fit_pushes_a_penetrating_garment_out(body):
     assert report.penetration_share <= 0.001
 
 
+def test_cpu_fit_runs_torch_on_one_thread_and_restores_the_setting(body):
+    class ThreadCount:  # a guidance that only records torch's thread count during the iterations
+        def __init__(self) -> None:
+            self.seen: set[int] = set()
+
+        def loss(self, vertices, faces, iteration, iterations):
+            self.seen.add(torch.get_num_threads())
+            return vertices.sum() * 0.0
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        guide = ThreadCount()
+        fit_garment(skirt(body), body, GarmentSpec(category="lower", template="tube"), guidance=guide,
+                    settings=FitSettings(iterations=3, samples=500, device="cpu"))
+        assert guide.seen == {1}
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+
+
 def test_samples_default_to_the_papers_on_cuda_and_fewer_on_the_cpu():
     assert FitSettings().samples_on("cuda:0") == 50_000  # Tailor, section 4.1
     assert FitSettings().samples_on("cpu") == 5_000

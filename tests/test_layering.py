@@ -79,6 +79,6 @@ def test_a_top_over_a_flared_skirt_is_tucked_in():
 def test_a_top_already_over_the_trousers_stays_untucked():
     trousers = _tube(0.15, 0.60, 1.00, "trousers")
     top = _tube(0.17, 0.90, 1.30, "tshirt")
-    layered_top, layered_trousers, report = layered_pair(top, trousers)
+    _, layered_trousers, report = layered_pair(top, trousers)
     assert (report.outer, report.inner, report.moved_vertices) == ("tshirt", "trousers", 0)
     np.testing.assert_array_equal(layered_trousers.vertices, trousers.vertices)

@@ -5,8 +5,8 @@ and sleeve target when the template has them; the fit runs ``--iterations`` (600
 ``--samples`` surface samples per iteration (by default the fit's own: the paper's 50 000 on
 CUDA, 5 000 on the CPU, see ``FitSettings.samples_on``). Timed: the whole of
 ``fit_garment`` (setup, factorization, iterations, the report), after one untimed 2-iteration fit
-that compiles the Warp kernels. Torch runs one thread, like Warp's CPU backend (on a shared
-machine more threads only contend). ``seconds_per_iteration`` divides the whole time by the
+that compiles the Warp kernels. On the CPU the fit itself runs torch on one thread, like Warp's
+CPU backend. ``seconds_per_iteration`` divides the whole time by the
 iteration count, so it includes the setup.
 """
 
@@ -23,15 +23,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def measure(args: argparse.Namespace) -> dict:
-    import torch
-
     from tailor_warp.body import build_body
     from tailor_warp.devices import resolve_device
     from tailor_warp.fit import FitSettings, fit_garment
     from tailor_warp.garments import build_garment
     from tailor_warp.spec import GarmentSpec
 
-    torch.set_num_threads(1)
     device = resolve_device(args.device)
     body = build_body()
     garment = build_garment(args.template, body, device=device)

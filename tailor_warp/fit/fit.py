@@ -16,9 +16,11 @@ triangles' corners from closing (see ``FitSettings`` and :mod:`tailor_warp.kerne
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import time
+from collections.abc import Iterator
 from typing import Protocol
 
 import numpy as np
@@ -142,7 +144,8 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     symmetry_box = 1.5 * np.stack([-extent, extent])
 
     terms: dict[str, torch.Tensor] = {}
-    with _progress(progress, settings.iterations, garment.name) as advance:
+    cpu_threads = 1 if device == "cpu" else None
+    with _progress(progress, settings.iterations, garment.name) as advance, _torch_threads(cpu_threads):
         for it in range(settings.iterations):
             v = vertices_from_jacobians(system, jacobians) + translation
             points, _, _ = sample_surface(v, faces, settings.samples, seed=settings.seed * 1_000_003 + it)
@@ -159,10 +162,10 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
             loss = sum(terms.values())
             # Reading the loss waits for the device, which on CUDA would stall every iteration's
             # launches; look every DIVERGENCE_CHECK_EVERY iterations (the first one included).
-            if it % DIVERGENCE_CHECK_EVERY == 0 or it == settings.iterations - 1:
-                if not torch.isfinite(loss):
-                    raise InvalidMeshError(f"fit of {garment.name!r} diverged by iteration {it} (loss {loss.item()}): "
-                                           "check the garment is roughly aligned with the body")
+            checked = it % DIVERGENCE_CHECK_EVERY == 0 or it == settings.iterations - 1
+            if checked and not torch.isfinite(loss):
+                raise InvalidMeshError(f"fit of {garment.name!r} diverged by iteration {it} (loss {loss.item()}): "
+                                       "check the garment is roughly aligned with the body")
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
@@ -207,6 +210,26 @@ def _report(garment: Garment, fitted: Garment, body_m, blockers, targets, before
                               abs(float(errors[t.kind])) * 100.0) for t in targets],
         final_losses=losses,
     )
+
+
+@contextlib.contextmanager
+def _torch_threads(count: int | None) -> Iterator[None]:
+    """torch limited to ``count`` intra-op threads inside the block (None: unchanged).
+
+    On the CPU the fit's tensors are small and Warp runs one thread; torch's extra threads only
+    spin against other work, so on a loaded machine (batch workers) they made a t-shirt's
+    iterations 2.1x slower (150 iterations: 23.9 s at 2 threads, 11.2 s at 1, both cores busy
+    with other processes; the same on an idle machine).
+    """
+    if count is None:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(count)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 class _progress:
