@@ -164,3 +164,22 @@ def test_read_mesh_errors_name_the_file(tmp_path):
     (tmp_path / "x.txt").write_text("v 0 0 0\n")
     with pytest.raises(InvalidMeshError, match="x.txt"):
         read_mesh(tmp_path / "x.txt")
+
+
+def test_generate_wears_a_library_garment(body, tmp_path):
+    from tailor_warp.garments import import_garment
+    from tailor_warp.pipeline import GenerateSettings, generate
+    from tailor_warp.spec import AvatarSpec, BodySpec, GarmentSpec
+    from tailor_warp.usd.stage import validation_errors
+
+    v, quads = tube()
+    library = tmp_path / "lib"
+    import_garment(write_obj(tmp_path / "t.obj", v, quads), body, "my_tube", category="upper", library_dir=library)
+    spec = AvatarSpec(prompt="", body=BodySpec(), garments=[GarmentSpec("upper", "my_tube", fit={"length": "hip"})])
+    settings = GenerateSettings(libraries=(str(library),), cache_dir=str(tmp_path / "cache"), fit_iterations=5,
+                                fit_samples=2000, sim_frames=4, previews=False, progress=False)
+    summary = generate(spec, tmp_path / "out", settings=settings)
+    layer = tmp_path / "out" / "garments" / "my_tube.usda"
+    assert layer.exists()
+    assert list(summary["fit"]) == ["my_tube"] and summary["fit"]["my_tube"]["template"] == "my_tube"
+    assert validation_errors(str(tmp_path / "out" / "avatar.usda")) == []
