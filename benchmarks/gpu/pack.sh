@@ -1,7 +1,8 @@
 #!/bin/bash
 # Prepare what the GPU benchmarks need on the device machine, which has torch but none of our
 # other packages and reaches no registry. Run in the project root (with make install done):
-#     bash benchmarks/gpu/pack.sh
+#     bash benchmarks/gpu/pack.sh [--all]
+# (--all adds anny, usd-core, OpenImageIO, xatlas and roma, which `run.sh generate` needs)
 # It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 52 MiB, so that one call
 # carries one with the project tree) and .dev/gpu (our wheel, the average body's pickle, and this
 # folder's scripts). Then, one device call right after another (the machine stays warm 30 s):
@@ -19,7 +20,8 @@ $py -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --imp
   --platform manylinux_2_28_x86_64 --platform manylinux_2_27_x86_64 --platform manylinux_2_17_x86_64 \
   --platform manylinux2014_x86_64 -d .dev/gpu-parts/dl \
   "warp-lang==$(version warp-lang)" "newton==$(version newton)" "cholespy==$(version cholespy)" \
-  "libigl==$(version libigl)" "trimesh==$(version trimesh)"
+  "libigl==$(version libigl)" "trimesh==$(version trimesh)" \
+  ${1:+"anny==$(version anny)" "usd-core==$(version usd-core)" "OpenImageIO==$(version OpenImageIO)" "xatlas==$(version xatlas)" "roma==$(version roma)"}
 for w in .dev/gpu-parts/dl/*.whl; do split -b 50M -d -a 3 "$w" ".dev/gpu-parts/split/$(basename "$w")."; done
 part=1; used=0; limit=$((52 * 1024 * 1024)); mkdir -p .dev/gpu-parts/part-1
 for f in .dev/gpu-parts/split/*; do

@@ -5,6 +5,7 @@
 #   retail   reinstall our wheel from .dev/gpu after a code change (carry .dev/gpu again)
 #   tests    the device-parametrized kernel and drape tests on cuda:0
 #   njf sim vbd fit ncu   the benchmarks (ncu: DRAM bytes and kernel time of one 40k-vertex NJF step)
+#   generate the whole pipeline on CUDA, twice (the first compiles the kernels); pack.sh --all
 # Each stage writes its output under $OUT.
 export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
@@ -26,6 +27,10 @@ njf)
   timeout 120 python3 $R njf --device cuda --steps 5 --warmup 2 --no-reference --samples 200000 2>&1 | grep -E '^\{|Error' | tee -a $OUT/njf.jsonl ;;
 sim)
   timeout 400 python3 $R sim --device cuda --particles 5000,10000,20000 --compare-eager 2>&1 | grep -E '^\{|Error|error' | tee $OUT/sim.jsonl ;;
+generate)  # needs the anny, usd-core, OpenImageIO and xatlas wheels too (pack.sh --all); the first run compiles
+  for run in compile timed; do
+    timeout 280 python3 $R generate --device cuda 2>&1 | grep -E '^\{|Error|error' | tee $OUT/generate_$run.jsonl
+  done ;;
 vbd)
   timeout 200 python3 $R sim --device cuda --solver vbd --particles 5000 --frames 60 2>&1 | grep -E '^\{|Error|error' | tee $OUT/vbd.jsonl ;;
 fit)
