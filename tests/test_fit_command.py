@@ -17,27 +17,38 @@ def avatar(tmp_path_factory):
     return write_avatar(tmp_path_factory.mktemp("avatar"), build_body())
 
 
-def test_fit_writes_the_layer_and_the_report(avatar, capsys):
-    """Ten iterations cannot reach the targets: the layer is still written, to be looked at, and the
-    command says so with exit 3 and one line per failed measure."""
+def test_a_failed_fit_is_written_beside_the_avatar_and_keeps_its_earlier_layer(avatar, capsys):
+    """A fit that passes is the avatar's layer; ten iterations cannot reach the targets, so the refit
+    exits 3 with one line per failed measure and is written beside the avatar as
+    ``garments/tshirt.failed.usda``, while the avatar keeps the earlier garment and its report."""
     from tailor_warp.usd.garment import read_garments
     from tailor_warp.usd.stage import validation_errors
 
+    base = ["fit", "--avatar", str(avatar), "--template", "tshirt", "--samples", "2000", "--no-settle"]
+    assert main([*base, "--iters", "0"]) == 0  # the graded template, unfitted, clears the body
+    (earlier,) = read_garments(avatar)
+    layer = avatar.parent / "garments" / "tshirt.usda"
+    before = layer.read_bytes()
+    report_path = avatar.parent / "report.json"
+    passed = json.loads(report_path.read_text())["fit"]["tshirt"]
+    assert passed["passed"] is True and passed["iterations"] == 0
+
     spec = json.dumps({"fit": {"length": "hip", "sleeve": "elbow"}})
-    args = ["fit", "--avatar", str(avatar), "--template", "tshirt", "--iters", "10", "--samples", "2000", "--spec", spec]
-    assert main(args) == 3
+    assert main([*base, "--iters", "10", "--spec", spec]) == 3
     failed = capsys.readouterr().err.strip().splitlines()
     assert failed and all(line.startswith("tailor fit: tshirt failed: ") for line in failed)
+    assert layer.read_bytes() == before  # the earlier layer, byte for byte
+    report = json.loads(report_path.read_text())
+    assert report["fit"]["tshirt"] == passed
+    failure = report["fit_failed"]["tshirt"]
+    assert failure["iterations"] == 10 and {t["kind"] for t in failure["targets"]} == {"hem_height", "sleeve_end"}
+    assert failure["passed"] is False and len(failure["failures"]) == len(failed) - 1  # and the line naming the file
     (garment,) = read_garments(avatar)
-    assert garment.template == "tshirt" and np.isfinite(garment.vertices).all()
-    report = json.loads((avatar.parent / "report.json").read_text())["fit"]["tshirt"]
-    assert report["iterations"] == 10 and {t["kind"] for t in report["targets"]} == {"hem_height", "sleeve_end"}
-    assert report["passed"] is False and len(report["failures"]) == len(failed)
-    assert len(garment.faces) == report["faces"]
+    np.testing.assert_array_equal(garment.vertices, earlier.vertices)
+    (beside,) = read_garments(failure["layer"])
+    assert failure["layer"].endswith("tshirt.failed.usda") and len(beside.faces) == failure["faces"]
+    assert not np.allclose(beside.vertices, earlier.vertices) and np.isfinite(beside.vertices).all()
     assert validation_errors(avatar) == []
-    # again: the layer is replaced, not added, and the report keeps one entry per garment
-    assert main(args) == 3
-    assert len(read_garments(avatar)) == 1
 
 
 @pytest.mark.parametrize("extra, message", [

@@ -8,8 +8,10 @@ gives the same garment, not a refit of a refit), fitted, settled on the body whe
 (its pattern flattened again and hung under gravity until it rests, :mod:`tailor_warp.sim.settle`;
 ``--no-settle`` skips it), and written as ``garments/<id>.usda``;
 the fit report goes into ``report.json`` beside the avatar under ``fit.<id>``. A fit that fails a
-check (:mod:`tailor_warp.fit.verdict`) is still written, and the command exits 3 with one line per
-failed check on stderr. ``--spec`` is a
+check (:mod:`tailor_warp.fit.verdict`) leaves the avatar as it was (its earlier ``<id>`` layer and
+``fit.<id>`` stay): the failed garment is written beside it, to be looked at, as
+``garments/<id>.failed.usda`` (in no sublayer), its report under ``fit_failed.<id>``, and the
+command exits 3 with one line per failed check on stderr. ``--spec`` is a
 JSON object (inline or a file) holding a garment spec (``{"fit": {"length": "knee"}}``; template
 and category default to the template's) or a whole avatar spec, whose garment of that template is
 used. ``--guidance ism`` needs ``--model``, a local diffusers Stable Diffusion 3 folder.
@@ -75,16 +77,31 @@ def run(args: argparse.Namespace) -> int:
 
         [fitted], settled = settle(body, [fitted], device=device)
         update_report(report_path, "settle", settled.to_dict(), item=fitted.name)
+    if not report.passed:  # a failed check: exit 3, every failed measure on its own line
+        layer = write_failed_garment(args.avatar, fitted)
+        update_report(report_path, "fit_failed", {**report.to_dict(), "layer": str(layer)}, item=fitted.name)
+        for line in report.failures():
+            print(f"tailor fit: {fitted.name} failed: {line}", file=sys.stderr)
+        print(f"tailor fit: {fitted.name} failed: written to {layer}; the avatar keeps its earlier layer", file=sys.stderr)
+        return 3
     layer = write_garment_layer(args.avatar, fitted)
     update_report(report_path, "fit", report.to_dict(), item=fitted.name)
     log.info("wrote %s (%d vertices) in %.1f s: %.3f %% of samples deeper than 2 mm, %s", layer, report.vertices,
              report.seconds, 100 * report.penetration_share,
              ", ".join(f"{t.kind} off by {t.error_cm:.2f} cm" for t in report.targets) or "no targets")
-    if not report.passed:  # a failed check: exit 3, every failed measure on its own line
-        for line in report.failures():
-            print(f"tailor fit: {fitted.name} failed: {line}", file=sys.stderr)
-        return 3
     return 0
+
+
+def write_failed_garment(avatar: str, garment) -> Path:
+    """``garments/<id>.failed.usda`` beside ``avatar``: the failed garment on its own, in no sublayer,
+    so the avatar keeps whatever it had (a failed refit never replaces a garment that passed)."""
+    from tailor_warp.atomic import ensure_writable_dir
+    from tailor_warp.usd.garment import GARMENT_DIR, garment_id, garment_stage
+    from tailor_warp.usd.stage import save_stage
+
+    ident = garment_id(garment.name)
+    folder = ensure_writable_dir(Path(avatar).parent / GARMENT_DIR)
+    return save_stage(garment_stage(garment, f"./textures/{ident}_albedo.png"), folder / f"{ident}.failed.usda")
 
 
 def garment_spec(text: str | None, template: str, category: str):
