@@ -334,21 +334,19 @@ def collide_points(
         points[c, s] = collided(body, inner, sheet, flip, has_sheet, points[c, s], clearance, clearance, sheet_band)
 
 
-@wp.kernel
-def trimmed_to_length(points: wp.array2d(dtype=wp.vec3), lengths: wp.array(dtype=wp.float32),
-                      out: wp.array2d(dtype=wp.vec3)):
-    """Each strand resampled to its target arc length (Blender's Trim / Resample): evenly spaced
-    points along its own polyline, the tip cut where the length is reached, or extended along the
-    last segment where the strand came out short."""
-    c = wp.tid()
+@wp.func
+def resample(points: wp.array2d(dtype=wp.vec3), c: int, target: float, out: wp.array2d(dtype=wp.vec3)) -> float:
+    """Strand ``c`` resampled at even arc steps of ``target`` metres in all into ``out``: the tip cut
+    where the length is reached, or extended along the last segment where the strand is shorter.
+    Returns the resampled polyline's own length."""
     count = points.shape[1]
     total = wp.float32(0.0)
     for s in range(1, count):
         total += wp.length(points[c, s] - points[c, s - 1])
-    target = lengths[c]
     j = wp.int32(1)
     walked = wp.float32(0.0)  # arc length at points[c, j - 1]
     out[c, 0] = points[c, 0]
+    made = wp.float32(0.0)
     for s in range(1, count):
         arc = target * float(s) / float(count - 1)
         if arc >= total:
@@ -368,3 +366,24 @@ def trimmed_to_length(points: wp.array2d(dtype=wp.vec3), lengths: wp.array(dtype
             if segment > 1.0e-12:
                 f = wp.min((arc - walked) / segment, 1.0)
             out[c, s] = points[c, j - 1] * (1.0 - f) + points[c, j] * f
+        made += wp.length(out[c, s] - out[c, s - 1])
+    return made
+
+
+@wp.kernel
+def trimmed_to_length(points: wp.array2d(dtype=wp.vec3), lengths: wp.array(dtype=wp.float32),
+                      out: wp.array2d(dtype=wp.vec3)):
+    """Each strand resampled to its target length (Blender's Trim / Resample): evenly spaced points
+    along its own polyline, then every segment scaled by one factor so the polyline itself is the
+    target long. The chords between resampled points cut a coil's corners (a bun's strands came out
+    up to 10 % short at 45 points), and no arc step fixes that: which corners a step cuts changes
+    with the step, so the chords' sum jumps about by a few percent as the step grows."""
+    c = wp.tid()
+    made = resample(points, c, lengths[c], out)
+    if made > 1.0e-9:
+        scale = lengths[c] / made
+        old = out[c, 0]
+        for s in range(1, points.shape[1]):
+            here = out[c, s]
+            out[c, s] = out[c, s - 1] + (here - old) * scale
+            old = here

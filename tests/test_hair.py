@@ -128,12 +128,8 @@ def test_face_hair_grows_on_the_face_below_the_eyes(body, long_hair_on_shirt):
     assert (brows[:, 0] > 0).sum() > 0.4 * len(brows) and (brows[:, 0] < 0).sum() > 0.4 * len(brows)
 
 
-BUN_SHORT = pytest.mark.xfail(reason="a few bun strands lose up to 10.5 % of their length where the coil meets the head "
-                                     "(the collision pass flattens them after the trim)", strict=False)
-
-
 @pytest.mark.parametrize(("style", "length"), [("straight", "long"), ("short", "short"), ("curly", "shoulder"),
-                                               pytest.param("bun", "long", marks=BUN_SHORT), ("mohawk", "long")])
+                                               ("bun", "long"), ("mohawk", "long")])
 def test_strand_lengths_within_ten_percent_of_the_style(body, style, length):
     spec = HairSpec(style=style, length=length)
     hair = grow_hair(spec, body, strands=1500, seed=1)

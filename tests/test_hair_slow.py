@@ -10,7 +10,7 @@ from __future__ import annotations
 import igl
 import numpy as np
 import pytest
-from test_hair import BUN_SHORT, curl_turns_per_10cm, signed_distance_igl
+from test_hair import curl_turns_per_10cm, signed_distance_igl
 
 from tailor_warp.body import build_body
 from tailor_warp.hair import CURLS, STYLES, grow_hair, nominal_length
@@ -32,9 +32,7 @@ def bodies():
 @pytest.mark.parametrize("body_name", list(BODIES))
 @pytest.mark.parametrize("length", ["long", "short"])
 @pytest.mark.parametrize("style", HAIR_STYLES)
-def test_every_style_and_length_on_three_bodies(bodies, body_name, style, length, request):
-    if style == "bun":
-        request.applymarker(BUN_SHORT)
+def test_every_style_and_length_on_three_bodies(bodies, body_name, style, length):
     body = bodies[body_name]
     spec = HairSpec(style=style, length=length, facial_hair="beard")
     hair = grow_hair(spec, body, strands=2000, seed=11)
