@@ -2,8 +2,9 @@
 # Prepare what the GPU benchmarks need on the device machine, which has torch but none of our
 # other packages and reaches no registry. Run in the project root (with make install done):
 #     bash benchmarks/gpu/pack.sh [--all]
-# (--all adds anny, usd-core, OpenImageIO, xatlas and roma, which `run.sh generate` needs)
-# It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 52 MiB, so that one call
+# (--all adds anny, usd-core, OpenImageIO, xatlas, roma and diffusers, which `run.sh generate` needs, and Ray
+# with the dependencies the device's Python lacks, for `run.sh batch`)
+# It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 55 MiB, so that one call
 # carries one with the project tree) and .dev/gpu (our wheel, the average body's pickle, and this
 # folder's scripts). Then, one device call right after another (the machine stays warm 30 s):
 #     k = 1 ... N-1:  carry [".dev/gpu-parts/part-k"]
@@ -21,14 +22,26 @@ $py -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --imp
   --platform manylinux2014_x86_64 -d .dev/gpu-parts/dl \
   "warp-lang==$(version warp-lang)" "newton==$(version newton)" "cholespy==$(version cholespy)" \
   "libigl==$(version libigl)" "trimesh==$(version trimesh)" \
-  ${1:+"anny==$(version anny)" "usd-core==$(version usd-core)" "OpenImageIO==$(version OpenImageIO)" "xatlas==$(version xatlas)" "roma==$(version roma)"}
+  ${1:+"anny==$(version anny)" "usd-core==$(version usd-core)" "OpenImageIO==$(version OpenImageIO)" "xatlas==$(version xatlas)" "roma==$(version roma)"} \
+  ${1:+"diffusers==$(version diffusers)" "ray==$(version ray)" "click==$(version click)" "msgpack==$(version msgpack)" "protobuf==$(version protobuf)"} \
+  ${1:+"jsonschema==$(version jsonschema)" "jsonschema-specifications==$(version jsonschema-specifications)" "referencing==$(version referencing)" "rpds-py==$(version rpds-py)" "attrs==$(version attrs)"}
 for w in .dev/gpu-parts/dl/*.whl; do split -b 50M -d -a 3 "$w" ".dev/gpu-parts/split/$(basename "$w")."; done
-part=1; used=0; limit=$((52 * 1024 * 1024)); mkdir -p .dev/gpu-parts/part-1
-for f in .dev/gpu-parts/split/*; do
-  size=$(stat -c %s "$f")
-  if (( used + size > limit )); then part=$((part + 1)); used=0; mkdir -p ".dev/gpu-parts/part-$part"; fi
-  mv "$f" ".dev/gpu-parts/part-$part/"; used=$((used + size))
-done
+# first-fit decreasing: the fewest parts, so the fewest device calls
+python3 - .dev/gpu-parts $((55 * 1024 * 1024)) <<'PY'
+import os, shutil, sys
+root, limit = sys.argv[1], int(sys.argv[2])
+pieces = sorted(os.listdir(f"{root}/split"), key=lambda f: -os.path.getsize(f"{root}/split/{f}"))
+parts: list[int] = []
+for piece in pieces:
+    size = os.path.getsize(f"{root}/split/{piece}")
+    k = next((k for k, used in enumerate(parts) if used + size <= limit), len(parts))
+    if k == len(parts):
+        parts.append(0)
+        os.makedirs(f"{root}/part-{k + 1}")
+    parts[k] += size
+    shutil.move(f"{root}/split/{piece}", f"{root}/part-{k + 1}/{piece}")
+PY
+part=$(ls -d .dev/gpu-parts/part-* | wc -l)
 rm -rf .dev/gpu-parts/dl .dev/gpu-parts/split
 $py -m pip wheel -q --no-deps --no-build-isolation -w .dev/gpu . > /dev/null
 $py -c "import pickle, sys; from tailor_warp.body import build_body; open(sys.argv[1], 'wb').write(pickle.dumps(build_body()))" .dev/gpu/body.pkl

@@ -6,9 +6,12 @@
 #   tests    the device-parametrized kernel and drape tests on cuda:0
 #   njf sim vbd fit ncu   the benchmarks (ncu: DRAM bytes and kernel time of one 40k-vertex NJF step)
 #   generate the whole pipeline on CUDA, twice (the first compiles the kernels); pack.sh --all
+#   warm, batch  Anny's model built there and the kernels compiled, then `tailor bench batch --generate`
+#            through the local pool and Ray on the one GPU (EXECUTORS, AVATARS); pack.sh --all
 # Each stage writes its output under $OUT.
 export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
+T="python3 -c 'import sys; from tailor_warp.cli import main; sys.exit(main())'"  # the tailor command
 for stage in "$@"; do case $stage in
 install)
   cd .dev && mkdir -p wheels site
@@ -31,6 +34,12 @@ generate)  # needs the anny, usd-core, OpenImageIO and xatlas wheels too (pack.s
   for run in compile timed; do
     timeout 280 python3 $R generate --device cuda 2>&1 | grep -E '^\{|Error|error' | tee $OUT/generate_$run.jsonl
   done ;;
+warm)  # Anny's model built on the machine, then one avatar, which compiles the CUDA kernels into Warp's cache
+  python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/warm.txt
+  eval timeout 400 $T bench generate --device cuda --json 2>&1 | grep -E '^\{|Error|error' | tee -a $OUT/warm.txt ;;
+batch)  # after warm: the same generate jobs through the local pool and Ray, one job at a time on the one GPU
+  eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers 1 --avatars ${AVATARS:-2} --gpus-per-job 1 --json 2>&1 \
+    | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/batch.jsonl ;;
 vbd)
   timeout 200 python3 $R sim --device cuda --solver vbd --particles 5000 --frames 60 2>&1 | grep -E '^\{|Error|error' | tee $OUT/vbd.jsonl ;;
 fit)
