@@ -37,6 +37,11 @@ class RayCaster:
             self._indices = wp.array(np.asarray(faces, dtype=np.int32).ravel(), dtype=wp.int32)
             self._mesh = wp.Mesh(points=self._points, indices=self._indices)
 
+    @property
+    def mesh_id(self) -> int:
+        """The BVH's id, for kernels of other modules that query it (with :func:`camera_ray` rays)."""
+        return self._mesh.id
+
     def cast_camera(self, position: np.ndarray, direction: np.ndarray, right: np.ndarray, up: np.ndarray,
                     pixel_size: float, width: int, height: int, perspective: bool, max_distance: float) -> Hits:
         """A ray through every pixel centre of a ``height`` x ``width`` image, row-major from the top row.
@@ -84,6 +89,18 @@ def _store(mesh: wp.uint64, ray: int, origin: wp.vec3, direction: wp.vec3, max_d
         normal[ray] = wp.vec3(0.0)
 
 
+@wp.func
+def camera_ray(position: wp.vec3, axis: wp.vec3, right: wp.vec3, up: wp.vec3, pixel_size: float, width: int,
+               height: int, perspective: int, row: int, col: int):
+    """The (origin, unit direction) of pixel (row, col)'s ray, as :meth:`RayCaster.cast_camera` documents."""
+    offset = (float(col) + 0.5 - 0.5 * float(width)) * pixel_size * right + (
+        0.5 * float(height) - float(row) - 0.5
+    ) * pixel_size * up
+    if perspective != 0:
+        return position, wp.normalize(axis + offset)
+    return position + offset, axis
+
+
 @wp.kernel
 def _cast_camera(
     mesh: wp.uint64,
@@ -103,11 +120,5 @@ def _cast_camera(
 ):
     ray = wp.tid()
     row = ray / width
-    col = ray - row * width
-    offset = (float(col) + 0.5 - 0.5 * float(width)) * pixel_size * right + (
-        0.5 * float(height) - float(row) - 0.5
-    ) * pixel_size * up
-    if perspective != 0:
-        _store(mesh, ray, position, wp.normalize(axis + offset), max_distance, face, t, barycentric, normal)
-    else:
-        _store(mesh, ray, position + offset, axis, max_distance, face, t, barycentric, normal)
+    origin, direction = camera_ray(position, axis, right, up, pixel_size, width, height, perspective, row, ray - row * width)
+    _store(mesh, ray, origin, direction, max_distance, face, t, barycentric, normal)

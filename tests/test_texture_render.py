@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 from tailor_warp.errors import InvalidParameterError
-from tailor_warp.texture import bake, equator_cameras, render_views, reproject, view_weights
+from tailor_warp.texture import bake, equator_cameras, render_views, reproject, texel_map, view_weights
 
 RADIUS, HEIGHT, SEGMENTS, RINGS = 0.2, 0.6, 96, 24
 
@@ -107,7 +107,7 @@ def test_bake_of_rendered_texture_returns_it_and_reports_the_hidden_band(cylinde
     size = 128
     texture = _smooth_texture(size)
     baked, weight = bake(reproject(texture, renders), renders, size)
-    texels = renders[0].surface.cache[("texels", size)]
+    texels = texel_map(renders[0].surface, size)
     seen = weight.ravel()[texels.texels] > 0.0
     error = np.abs(baked.reshape(-1, 3)[texels.texels[seen]] - texture.reshape(-1, 3)[texels.texels[seen]])
     assert error.max() < 0.01 and error.mean() < 1e-3

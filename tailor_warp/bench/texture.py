@@ -10,7 +10,8 @@ does not inflate), ``device`` and the 1-minute load average:
 - ``render+bake``: six equator views of the garment on its body at ``--view-size``, then
   :func:`tailor_warp.texture.bake.bake` of six images into a ``--bake-size`` texture (its texel
   map and per-view samples included, as for a new set of views), with ``render_seconds`` and
-  ``bake_seconds`` apart.
+  ``bake_seconds`` apart. The renders stay on the device (the bake reads them there): the render
+  time is taken after a device synchronize, so on CUDA it is the kernels' time, not their launch.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def measure(args: argparse.Namespace) -> list[dict]:
     import numpy as np
+    import warp as wp
 
     from tailor_warp.body import build_body
     from tailor_warp.devices import resolve_device
@@ -60,6 +62,7 @@ def measure(args: argparse.Namespace) -> list[dict]:
         started = time.perf_counter()
         renders = render_views(garment.vertices, garment.faces, garment.uv, garment.uv_faces, cameras,
                                occluders=[(body.vertices, body.faces)], device=device)
+        wp.synchronize_device(device)
         middle = time.perf_counter()
         bake(images, renders, args.bake_size)
         parts["render_seconds"], parts["bake_seconds"] = middle - started, time.perf_counter() - middle

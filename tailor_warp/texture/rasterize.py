@@ -20,13 +20,15 @@ _EDGE_SLACK = 1e-7  # barycentric slack, so a texel centre exactly on an edge is
 
 @dataclass
 class Raster:
-    """Per texel: the face under its centre (-1: none), the barycentric weights there, and what
-    the face's 3D triangle has at that point (position, unit normal); zeros where no face is."""
+    """Per texel, as flat (size * size) Warp arrays on the device that made them, row-major from
+    the top row: the face under its centre (-1: none), the barycentric weights there, and what the
+    face's 3D triangle has at that point (position, unit normal); zeros where no face is."""
 
-    face: np.ndarray  # (size, size) int32
-    barycentric: np.ndarray  # (size, size, 3) float32
-    position: np.ndarray  # (size, size, 3) float32
-    normal: np.ndarray  # (size, size, 3) float32
+    size: int
+    face: wp.array  # int32
+    barycentric: wp.array  # vec3
+    position: wp.array  # vec3
+    normal: wp.array  # vec3
 
 
 def rasterize(uv: np.ndarray, uv_faces: np.ndarray, vertices: np.ndarray, faces: np.ndarray, size: int,
@@ -48,9 +50,7 @@ def rasterize(uv: np.ndarray, uv_faces: np.ndarray, vertices: np.ndarray, faces:
         normal = wp.zeros(size * size, dtype=wp.vec3)
         wp.launch(_weights, dim=size * size, inputs=[points, triangles, mesh_points, mesh_triangles, face, int(size)],
                   outputs=[bary, position, normal])
-        shape = (size, size)
-        return Raster(face.numpy().reshape(shape), bary.numpy().reshape(*shape, 3), position.numpy().reshape(*shape, 3),
-                      normal.numpy().reshape(*shape, 3))
+        return Raster(int(size), face, bary, position, normal)
 
 
 @wp.func

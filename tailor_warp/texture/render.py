@@ -3,7 +3,8 @@
 The paper's texture stage (section 3.4) renders the garment from ``N_v = 6`` views around the
 equator; the diffusion backend is conditioned on those depth maps, and :mod:`tailor_warp.texture.bake`
 moves images between the views and the pattern's UV texture. Rays come from the Warp caster the
-previews use (:mod:`tailor_warp.raycast`), on the CPU or CUDA.
+previews use (:mod:`tailor_warp.raycast`), on the CPU or CUDA; one kernel per view writes every
+buffer on that device (a GPU bake reads them there), and the numpy images are made on first use.
 
 Conventions (docs/ARCHITECTURE.md): Y up, the body faces +Z. Pixel (row, col) has its centre at
 ``(col + 0.5 - W / 2, H / 2 - row - 0.5)`` pixels from the image centre along (right, up), row 0
@@ -13,12 +14,14 @@ at the top; ``right = direction x up``. Depth is the distance along the view axi
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
+import warp as wp
 
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.mesh_arrays import checked_mesh
-from tailor_warp.raycast import RayCaster
+from tailor_warp.raycast import RayCaster, camera_ray
 
 _MARGIN = 0.05  # fraction of the image left empty on each side of the framed box
 PERSPECTIVE_FOV_DEG = 30.0
@@ -79,11 +82,7 @@ class SurfaceMesh:
     faces: np.ndarray  # (F, 3) int64
     uv: np.ndarray  # (T, 2) float64
     uv_faces: np.ndarray  # (F, 3) int64
-    cache: dict = field(default_factory=dict, repr=False, compare=False)  # texel maps and bake plans of this garment
-
-    def __post_init__(self) -> None:
-        self.vertices32 = self.vertices.astype(np.float32)  # what the per-pixel interpolation reads
-        self.uv32 = self.uv.astype(np.float32)
+    cache: dict = field(default_factory=dict, repr=False, compare=False)  # device rasters and view stacks of this garment
 
     @property
     def meters_per_uv(self) -> float:
@@ -98,22 +97,63 @@ class SurfaceMesh:
 
 
 @dataclass
+class ViewBuffers:
+    """One view's per-pixel buffers as (H, W) Warp arrays on the device that rendered them."""
+
+    face: wp.array  # int32, garment face, -1 where the garment is not the first hit
+    depth: wp.array  # float32, distance along the view axis, inf where face is -1
+    normal: wp.array  # vec3, world-space unit face normal, toward the camera; 0 where face is -1
+    uv: wp.array  # vec2, st of the hit ((0, 0) bottom-left); 0 where face is -1
+    position: wp.array  # vec3, world position of the hit; 0 where face is -1
+
+
+@dataclass(eq=False)
 class ViewRender:
     """What one view sees of the garment; ``mask`` is where the garment is the first hit.
 
-    ``surface`` is the garment that was rendered, which :func:`tailor_warp.texture.bake.bake`
-    needs to find the 3D point of every texel.
+    ``buffers`` stay on ``device`` (the bake reads them there); the numpy images below are copied
+    from them on first use. ``surface`` is the garment that was rendered, which
+    :func:`tailor_warp.texture.bake.bake` needs to find the 3D point of every texel.
     """
 
     camera: ViewCamera
-    mask: np.ndarray  # (H, W) bool
-    depth: np.ndarray  # (H, W) float32, inf where not mask
-    normal: np.ndarray  # (H, W, 3) float32, world-space unit face normal, toward the camera
-    uv: np.ndarray  # (H, W, 2) float32, st of the hit ((0, 0) bottom-left)
-    face: np.ndarray  # (H, W) int32, garment face, -1 where not mask
-    position: np.ndarray  # (H, W, 3) float32, world position of the hit
+    buffers: ViewBuffers
     surface: SurfaceMesh
     device: str = "cpu"  # the Warp device it was rendered on, where bakes of it run too
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.camera.height, self.camera.width
+
+    @cached_property
+    def face(self) -> np.ndarray:
+        """(H, W) int32 garment face, -1 where not mask."""
+        return self.buffers.face.numpy()
+
+    @cached_property
+    def mask(self) -> np.ndarray:
+        """(H, W) bool."""
+        return self.face >= 0
+
+    @cached_property
+    def depth(self) -> np.ndarray:
+        """(H, W) float32, inf where not mask."""
+        return self.buffers.depth.numpy()
+
+    @cached_property
+    def normal(self) -> np.ndarray:
+        """(H, W, 3) float32 world-space unit face normal, toward the camera."""
+        return self.buffers.normal.numpy()
+
+    @cached_property
+    def uv(self) -> np.ndarray:
+        """(H, W, 2) float32 st of the hit ((0, 0) bottom-left)."""
+        return self.buffers.uv.numpy()
+
+    @cached_property
+    def position(self) -> np.ndarray:
+        """(H, W, 3) float32 world position of the hit."""
+        return self.buffers.position.numpy()
 
 
 def equator_cameras(
@@ -180,46 +220,57 @@ def render_views(
     all_vertices = np.concatenate([np.asarray(v, dtype=np.float64) for v, _ in parts])
     all_faces = np.concatenate([np.asarray(f, dtype=np.int64) + o for (_, f), o in zip(parts, offsets)])
     caster = RayCaster(all_vertices, all_faces, device)
-    garment_faces = len(surface.faces)
     renders = []
-    for camera in cameras:
-        reach = float(np.linalg.norm(all_vertices - camera.position, axis=1).max()) + float(camera.extent) + 1.0
-        hits = caster.cast_camera(camera.position, camera.direction, camera.right, camera.up, float(camera.pixel_size(1.0)),
-                                  camera.width, camera.height, camera.fov_deg is not None, reach)
-        shape = (camera.height, camera.width)
-        hit = np.flatnonzero((hits.face >= 0) & (hits.face < garment_faces))
-        picked = hits.face[hit]
-        bary = hits.barycentric[hit]
-        along = _axis_cosines(camera, hit) if camera.fov_deg is not None else 1.0
-        renders.append(
-            ViewRender(
-                camera=camera,
-                mask=_scattered(hit, np.ones(len(hit), dtype=bool), shape, False),
-                depth=_scattered(hit, (hits.t[hit] * along).astype(np.float32), shape, np.inf),
-                normal=_scattered(hit, hits.normal[hit], shape, 0.0),
-                uv=_scattered(hit, np.einsum("nk,nkd->nd", bary, surface.uv32[surface.uv_faces[picked]]), shape, 0.0),
-                face=_scattered(hit, picked.astype(np.int32), shape, -1),
-                position=_scattered(hit, np.einsum("nk,nkd->nd", bary, surface.vertices32[surface.faces[picked]]), shape, 0.0),
-                surface=surface,
-                device=caster.device,
-            )
-        )
+    with wp.ScopedDevice(caster.device):
+        garment = [wp.array(np.asarray(a, dtype=np.float32), dtype=dtype) for a, dtype in
+                   ((surface.vertices, wp.vec3), (surface.uv, wp.vec2))]
+        corners = [wp.array(np.asarray(a, dtype=np.int32), dtype=wp.vec3i) for a in (surface.faces, surface.uv_faces)]
+        for camera in cameras:
+            reach = float(np.linalg.norm(all_vertices - camera.position, axis=1).max()) + float(camera.extent) + 1.0
+            shape = (camera.height, camera.width)
+            buffers = ViewBuffers(wp.empty(shape, dtype=wp.int32), wp.empty(shape, dtype=wp.float32),
+                                  wp.empty(shape, dtype=wp.vec3), wp.empty(shape, dtype=wp.vec2), wp.empty(shape, dtype=wp.vec3))
+            vec = [wp.vec3(*np.asarray(a, dtype=np.float32)) for a in (camera.position, camera.direction, camera.right, camera.up)]
+            wp.launch(_render_view, dim=shape, inputs=[
+                caster.mesh_id, len(surface.faces), garment[0], corners[0], garment[1], corners[1], *vec,
+                float(camera.pixel_size(1.0)), int(camera.fov_deg is not None), reach],
+                outputs=[buffers.face, buffers.depth, buffers.normal, buffers.uv, buffers.position])
+            renders.append(ViewRender(camera=camera, buffers=buffers, surface=surface, device=caster.device))
     return renders
 
 
-def _axis_cosines(camera: ViewCamera, pixels: np.ndarray) -> np.ndarray:
-    """Cosine between a perspective camera's axis and its rays through the flat ``pixels``."""
-    row, col = np.divmod(pixels, camera.width)
-    x = (col + 0.5 - 0.5 * camera.width) * camera.pixel_size(1.0)
-    y = (0.5 * camera.height - row - 0.5) * camera.pixel_size(1.0)
-    return 1.0 / np.sqrt(1.0 + x * x + y * y)
-
-
-def _scattered(pixels: np.ndarray, values: np.ndarray, shape: tuple[int, int], fill) -> np.ndarray:
-    """An image of ``shape`` (plus the values' channels) holding ``values`` at the flat ``pixels``, ``fill`` elsewhere."""
-    out = np.full((shape[0] * shape[1], *values.shape[1:]), fill, dtype=values.dtype)
-    out[pixels] = values
-    return out.reshape(*shape, *values.shape[1:])
+@wp.kernel
+def _render_view(mesh: wp.uint64, garment_faces: int, vertices: wp.array(dtype=wp.vec3), faces: wp.array(dtype=wp.vec3i),
+                 uv: wp.array(dtype=wp.vec2), uv_faces: wp.array(dtype=wp.vec3i), position: wp.vec3, axis: wp.vec3,
+                 right: wp.vec3, up: wp.vec3, pixel_size: float, perspective: int, max_distance: float,
+                 face: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=wp.float32), normal: wp.array2d(dtype=wp.vec3),
+                 st: wp.array2d(dtype=wp.vec2), point: wp.array2d(dtype=wp.vec3)):
+    """One pixel's nearest hit among garment and occluders (the garment's faces come first in the
+    BVH); a garment hit writes its face, axial depth, normal toward the camera, st and position."""
+    row, col = wp.tid()
+    origin, direction = camera_ray(position, axis, right, up, pixel_size, face.shape[1], face.shape[0], perspective,
+                                   row, col)
+    hit = wp.mesh_query_ray(mesh, origin, direction, max_distance)
+    if hit.result and hit.face < garment_faces:
+        f = hit.face
+        # Warp's (u, v) weigh the face's first and second corners (see mesh_eval_position).
+        w = wp.vec3(hit.u, hit.v, 1.0 - hit.u - hit.v)
+        n = hit.normal
+        if wp.dot(n, direction) > 0.0:
+            n = -n
+        corners = faces[f]
+        texture = uv_faces[f]
+        face[row, col] = f
+        depth[row, col] = hit.t * wp.dot(direction, axis)
+        normal[row, col] = n
+        st[row, col] = w[0] * uv[texture[0]] + w[1] * uv[texture[1]] + w[2] * uv[texture[2]]
+        point[row, col] = w[0] * vertices[corners[0]] + w[1] * vertices[corners[1]] + w[2] * vertices[corners[2]]
+    else:
+        face[row, col] = -1
+        depth[row, col] = wp.inf
+        normal[row, col] = wp.vec3(0.0)
+        st[row, col] = wp.vec2(0.0)
+        point[row, col] = wp.vec3(0.0)
 
 
 def garment_surface(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray, uv_faces: np.ndarray) -> SurfaceMesh:
