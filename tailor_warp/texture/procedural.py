@@ -126,7 +126,8 @@ def generate(q: np.ndarray, design: FabricDesign, texel: float) -> Fabric:
     if design.symmetric:
         u = np.abs(u)
     linear, height, rough = _DRAW[design.kind](u, v, design, texel)
-    height = height + _weave(u, v, design.material, texel) * (0.0 if design.kind in _OWN_RELIEF else 1.0)
+    if design.kind not in _OWN_RELIEF:
+        height = height + _weave(u, v, design.material, texel)
     albedo = srgb_from_linear(linear).reshape(*shape, 3).astype(np.float32)
     roughness = np.clip(MATERIAL_ROUGHNESS[design.material] + rough, 0.05, 1.0).reshape(shape).astype(np.float32)
     return Fabric(albedo, normal_map(height.reshape(shape) * _RELIEF_M, texel), roughness)
@@ -138,9 +139,8 @@ def normal_map(height: np.ndarray, texel: float) -> np.ndarray:
     Image columns run along +u (the tangent), rows down, i.e. along -v (the bitangent is +v).
     """
     d_row, d_col = np.gradient(height.astype(np.float32), texel)
-    normal = np.stack([-d_col, d_row, np.ones_like(height)], axis=-1)  # dh/dv = -dh/drow
-    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
-    return (0.5 + 0.5 * normal).astype(np.float32)
+    half = 0.5 / np.sqrt(d_row * d_row + d_col * d_col + 1.0)  # half the inverse length of (-d_col, d_row, 1)
+    return np.stack([0.5 - d_col * half, 0.5 + d_row * half, 0.5 + half], axis=-1).astype(np.float32)  # dh/dv = -dh/drow
 
 
 def linear_from_srgb(srgb) -> np.ndarray:
@@ -317,7 +317,8 @@ def _floral(u, v, design, texel):
     for di in (0.0, 1.0):
         for dj in (0.0, 1.0):
             i, j = ci + di * step_i, cj + dj * step_j
-            h = [_lattice(i, j, design.seed * 7 + k) for k in range(5)]
+            cells = _Cells(i, j, 0, 0)
+            h = [cells.at(design.seed * 7 + k, 0, 0) for k in range(5)]
             cx, cy = (i + 0.2 + 0.6 * h[0]) * cell, (j + 0.2 + 0.6 * h[1]) * cell
             size = cell * (0.2 + 0.08 * h[3])
             dx, dy = u - cx, v - cy
@@ -389,26 +390,15 @@ def _hash(i: np.ndarray, j: np.ndarray, seed: int) -> np.ndarray:
     return (x & 0xFFFFFF) / float(0x1000000)
 
 
-def _lattice(i: np.ndarray, j: np.ndarray, seed: int) -> np.ndarray:
-    """:func:`_hash` at many points of few lattice cells: hashed once per cell of their bounding range, then looked up."""
-    i = np.asarray(i, dtype=np.int64)
-    j = np.asarray(j, dtype=np.int64)
-    i0, j0 = int(i.min()), int(j.min())
-    rows, cols = int(i.max()) - i0 + 1, int(j.max()) - j0 + 1
-    if rows * cols > i.size:
-        return _hash(i, j, seed)
-    table = _hash(np.arange(i0, i0 + rows)[:, None], np.arange(j0, j0 + cols)[None, :], seed).astype(np.float32)
-    return table[i - i0, j - j0]
-
-
 def value_noise(u: np.ndarray, v: np.ndarray, scale: float, seed: int) -> np.ndarray:
     """Smooth [0, 1] noise with features about ``scale`` meters across (hashed lattice, smoothstep blend)."""
     x, y = u / scale, v / scale
     i, j = np.floor(x), np.floor(y)
     fx, fy = x - i, y - j
     sx, sy = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy)
-    a, b = _lattice(i, j, seed), _lattice(i + 1, j, seed)
-    c, d = _lattice(i, j + 1, seed), _lattice(i + 1, j + 1, seed)
+    cells = _Cells(i, j, 0, 1)
+    a, b = cells.at(seed, 0, 0), cells.at(seed, 1, 0)
+    c, d = cells.at(seed, 0, 1), cells.at(seed, 1, 1)
     return (a + (b - a) * sx) * (1 - sy) + (c + (d - c) * sx) * sy
 
 
@@ -426,10 +416,38 @@ def worley(u: np.ndarray, v: np.ndarray, scale: float, seed: int) -> np.ndarray:
     """Distance (m) to the nearest of one jittered point per ``scale``-sized cell: leather's cells."""
     x, y = u / scale, v / scale
     i, j = np.floor(x), np.floor(y)
-    best = np.full(u.shape, np.inf)
+    fx, fy = x - i, y - j  # where each point lies in its own cell
+    cells = _Cells(i, j, -1, 1)
+    best = np.full(u.shape, np.inf, dtype=fx.dtype)
     for di in (-1, 0, 1):
         for dj in (-1, 0, 1):
-            ci, cj = i + di, j + dj
-            px, py = ci + _lattice(ci, cj, seed), cj + _lattice(ci, cj, seed + 1)
-            best = np.minimum(best, np.hypot(x - px, y - py))
-    return best * scale
+            dx = (di + cells.at(seed, di, dj)) - fx
+            dy = (dj + cells.at(seed + 1, di, dj)) - fy
+            best = np.minimum(best, dx * dx + dy * dy)
+    return np.sqrt(best) * scale
+
+
+class _Cells:
+    """The lattice cells (i + di, j + dj), ``low <= di, dj <= high``, around many points, whose hashes
+    (:func:`_hash`) are looked up from one table per seed over the cells' range: one gather per
+    neighbour instead of hashing every point again. Points spread far wider than they are many
+    (more cells than four per point) are hashed one by one instead."""
+
+    def __init__(self, i: np.ndarray, j: np.ndarray, low: int, high: int):
+        self.i, self.j = np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64)
+        self.i0, self.j0 = int(self.i.min()) + low, int(self.j.min()) + low
+        self.rows, self.cols = int(self.i.max()) + high - self.i0 + 1, int(self.j.max()) + high - self.j0 + 1
+        self.tabulated = self.rows * self.cols <= max(4 * self.i.size, 4096)
+        if self.tabulated:
+            self.base = (self.i - self.i0) * self.cols + (self.j - self.j0)
+        self.tables: dict[int, np.ndarray] = {}
+
+    def at(self, seed: int, di: int, dj: int) -> np.ndarray:
+        """(N,) float32 hashes of the cells (i + di, j + dj) in [0, 1)."""
+        if not self.tabulated:
+            return _hash(self.i + di, self.j + dj, seed).astype(np.float32)
+        if seed not in self.tables:
+            rows = np.arange(self.i0, self.i0 + self.rows)[:, None]
+            cols = np.arange(self.j0, self.j0 + self.cols)[None, :]
+            self.tables[seed] = _hash(rows, cols, seed).astype(np.float32).ravel()
+        return self.tables[seed][self.base + (di * self.cols + dj)]
