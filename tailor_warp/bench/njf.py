@@ -1,38 +1,46 @@
-"""``tailor bench njf``: one garment-fitting step with the Warp kernels against the same step in torch.
+"""``tailor bench njf``: one garment-fitting step, the Warp kernels against an honest torch reference.
 
-A step is the NJF Poisson solve, surface sampling, the five losses (collision, blocking cylinders,
-symmetry, uniform Laplacian, normal consistency) forward and backward, and an Adam update of the
-Jacobians, with the paper's loss weights. The garment is an open skirt-like tube of about the
-requested vertex count; the body is a synthetic closed capsule of 14,002 vertices at body scale
-(a torso 1.74 m tall), which the skirt's elliptical waist cuts into.
+A step is the NJF Poisson solve, area-weighted surface sampling, the five losses (collision,
+blocking cylinders, mirror symmetry, uniform Laplacian, normal consistency) with the paper's
+weights, forward and backward, and an Adam update of the Jacobians. The garment is an open
+skirt-like tube of about the requested vertex count; the body is a synthetic closed capsule of
+14,002 vertices at body scale (a torso 1.74 m tall), which the skirt's elliptical waist cuts into.
 
-The reference is the same step written the way the NJF code family and a competent torch user
-would: torch sparse matrices for G and the Laplacian, the *same* prefactored cholespy solver
-wrapped as an autograd function, ``torch.multinomial`` sampling, ``igl.signed_distance`` (fast
-pseudo-normal sign, as Warp's on a closed body) for closest points, and chunked ``torch.cdist``
-for the Chamfer nearest neighbours, computing one direction and doubling it exactly as the Warp
-kernel does (the two directions are equal), so the two sides compute the same loss. Fairness: same solver and factor, same sample count and loss terms,
-warm-up steps excluded (kernel compilation, first factor use), one thread for torch, libigl and
-Warp (Warp's CPU backend is single-threaded), timings are the median over the timed steps.
-``--solvers`` instead times the candidate Poisson solvers (see benchmarks/README.md).
+The reference (:mod:`tailor_warp.bench.njf_reference`) is the same step in torch on the same
+device: on the CPU with a KD-tree (scipy's cKDTree) for the Chamfer neighbours and libigl's AABB
+tree, built once per body, for the closest points; on CUDA with chunked brute-force neighbours and
+a certified candidate prefilter for the closest points, both in torch on the GPU. Both sides share
+the prefactored cholespy solve. Fairness: same samples count, terms, weights and optimizer, warm-up
+steps excluded (kernel compilation, first factor use), one thread for torch, libigl, scipy and Warp
+(Warp's CPU backend is single-threaded), medians over the timed steps.
+
+Rows (one JSON object each): per size, one row per side (``side`` warp or reference) with the
+per-term milliseconds of an instrumented step (each term's forward; ``backward_ms`` the whole
+backward pass to the Jacobians; on CUDA each part is synchronized), ``step_ms`` and ``cpu_ms``
+(wall and ``time.process_time``) of an uninstrumented step, and on CUDA ``kernel_ms`` (the
+profiler's kernel time in one step), ``kernels`` and ``kernel_share``; then one ``side: ratio``
+row, reference over Warp, per key. ``--solvers`` instead times the Poisson solver candidates.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
+import tempfile
 import time
+from collections import defaultdict
 
 import numpy as np
 
 BODY_COUNT = (100, 140)  # capsule sections: 14,002 vertices
 WEIGHTS = {"collision": 5e5, "blocking": 1e5, "symmetry": 5e5, "laplacian": 2e4, "normal": 2e4}
+# the timed parts of a step; the two vertex regularizers are timed together
+PART = {"collision": "collision", "blocking": "blocking", "symmetry": "symmetry", "laplacian": "regularisers", "normal": "regularisers"}
+PARTS = ("solve", "sampling", "collision", "blocking", "symmetry", "regularisers", "backward", "adam")
 EPS = 0.005
-CG_TOLERANCE = 1e-8  # relative residual; a direct solve is at ~1e-15
-CG_MAX_ITERATIONS = 2000
-CG_MAX_VERTICES = 12_000
-CDIST_ROWS = 2048  # rows of one torch.cdist chunk: 2048 x 50k floats = 400 MB
+LR = 0.002
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=3, help="timed steps per size (default: %(default)s)")
     parser.add_argument("--warmup", type=int, default=1, help="untimed steps first (default: %(default)s)")
     parser.add_argument("--terms", default=",".join(WEIGHTS), help="loss terms in the step (default: %(default)s)")
-    parser.add_argument("--no-reference", action="store_true", help="time the Warp step only (for GPU runs)")
+    parser.add_argument("--no-reference", action="store_true", help="time the Warp step only")
     parser.add_argument("--solvers", action="store_true", help="time the Poisson solver candidates instead")
 
 
@@ -64,10 +72,11 @@ def skirt(n_vertices: int) -> tuple[np.ndarray, np.ndarray]:
     return v, faces
 
 
-def body() -> tuple[np.ndarray, np.ndarray]:
+def body(count: tuple[int, int] = BODY_COUNT) -> tuple[np.ndarray, np.ndarray]:
+    """The capsule body, ``count`` its (sections, segments); the default has 14,002 vertices."""
     import trimesh
 
-    capsule = trimesh.creation.capsule(height=1.4, radius=0.17, count=list(BODY_COUNT))
+    capsule = trimesh.creation.capsule(height=1.4, radius=0.17, count=list(count))
     v = np.asarray(capsule.vertices)[:, [1, 2, 0]] + [0.0, 0.87, 0.0]  # along Y, feet on y = 0
     return v, np.asarray(capsule.faces)  # a cyclic axis permutation keeps the outward orientation
 
@@ -84,6 +93,7 @@ def measure(args: argparse.Namespace) -> list[dict]:
     import torch
     import warp as wp
 
+    from tailor_warp.bench.njf_reference import ReferenceStep
     from tailor_warp.devices import resolve_device
     from tailor_warp.errors import InvalidParameterError, unknown_name_error
 
@@ -106,169 +116,149 @@ def measure(args: argparse.Namespace) -> list[dict]:
     rows = []
     for n in sizes:
         gv, gf = skirt(n)
-        warp_ms = _median_ms(_warp_step(gv, gf, bv, bf, args.samples, device, terms), args.warmup, args.steps)
-        row = {"vertices": len(gv), "samples": args.samples, "device": device, "warp_ms_per_step": warp_ms}
+        sides = {"warp": WarpStep(gv, gf, bv, bf, blocking_cylinders(), device, EPS)}
         if not args.no_reference:
-            ref_ms = _median_ms(_reference_step(gv, gf, bv, bf, args.samples, device, terms), args.warmup, args.steps)
-            row |= {"reference_ms_per_step": ref_ms, "speedup": ref_ms / warp_ms}
-        row |= {"faces": len(gf), "body_vertices": len(bv), "threads": 1, "terms": ",".join(terms)}
-        rows.append(row)
+            sides["reference"] = ReferenceStep(gv, gf, bv, bf, blocking_cylinders(), device, EPS)
+        common = {"vertices": len(gv), "faces": len(gf), "body_vertices": len(bv), "samples": args.samples, "device": device,
+                  "threads": 1, "terms": ",".join(terms)}
+        timed = {name: time_side(side, args.samples, terms, args.warmup, args.steps) for name, side in sides.items()}
+        for name, figures in timed.items():
+            rows.append({**common, "side": name, "search": getattr(sides[name], "search", "warp"), **figures})
+        if "reference" in timed:
+            ratio = {k: timed["reference"][k] / v for k, v in timed["warp"].items() if k.endswith("_ms") and v > 0 and k in timed["reference"]}
+            rows.append({**common, "side": "ratio", **{k: round(v, 2) for k, v in ratio.items()}})
     return rows
 
 
-def _median_ms(step, warmup: int, steps: int) -> float:
+class WarpStep:
+    """The Warp side of one step: the kernels of :mod:`tailor_warp.kernels`, as the fit calls them."""
+
+    search = "warp"
+
+    def __init__(self, gv, gf, bv, bf, cylinders, device: str, eps: float) -> None:
+        import torch
+
+        from tailor_warp import kernels as K
+
+        self.K, self.eps, self.cylinders = K, eps, cylinders
+        self.system = K.poisson_system(gv, gf, device, torch.float32)
+        self.topology = K.surface_topology(gv, gf, device)
+        self.body = K.body_mesh(bv, bf, device)
+        self.template = torch.as_tensor(gv, dtype=torch.float32, device=device)
+        extent = np.abs(gv).max(0)
+        self.box = 1.5 * np.stack([-extent, extent])  # as the fit does: no read-back of the points per step
+
+    def initial_jacobians(self):
+        return self.K.jacobians_from_vertices(self.system, self.template)
+
+    def vertices(self, jac):
+        return self.K.vertices_from_jacobians(self.system, jac)
+
+    def sample(self, v, n: int, seed: int):
+        return self.K.sample_surface(v, self.topology.faces, n, seed=seed)[0]
+
+    def losses(self, v, points) -> dict:
+        K = self.K
+        return {
+            "collision": lambda: K.collision_loss(points, self.body, self.eps),
+            "blocking": lambda: K.blocking_loss(points, self.cylinders),
+            "symmetry": lambda: K.symmetry_loss(points, bounds=self.box),
+            "laplacian": lambda: K.laplacian_loss(v, self.topology, "uniform"),
+            "normal": lambda: K.normal_consistency_loss(v, self.topology),
+        }
+
+
+class _Clock:
+    """Wall milliseconds per part of a step; on CUDA each part is synchronized on both ends."""
+
+    def __init__(self, cuda: bool) -> None:
+        self.cuda, self.ms = cuda, defaultdict(float)
+
+    @contextlib.contextmanager
+    def __call__(self, part: str):
+        import torch
+
+        if self.cuda:
+            torch.cuda.synchronize()
+        start = time.perf_counter()
+        yield
+        if self.cuda:
+            torch.cuda.synchronize()
+        self.ms[part] += 1000.0 * (time.perf_counter() - start)
+
+
+def _untimed(part: str):
+    return contextlib.nullcontext()
+
+
+def run_step(side, jac, optimizer, samples: int, terms: list[str], seed: int, clock=_untimed) -> None:
+    """One fitting step of ``side`` (a WarpStep or a ReferenceStep), each part under ``clock``."""
+    with clock("solve"):
+        v = side.vertices(jac)
+    with clock("sampling"):
+        points = side.sample(v, samples, seed)
+    losses = side.losses(v, points)
+    loss = 0.0
+    for name in terms:
+        with clock(PART[name]):
+            loss = loss + WEIGHTS[name] * losses[name]()
+    with clock("backward"):
+        optimizer.zero_grad()
+        loss.backward()
+    with clock("adam"):
+        optimizer.step()
+
+
+def time_side(side, samples: int, terms: list[str], warmup: int, steps: int) -> dict:
+    """Per-part and whole-step figures of ``side`` (see the module docstring), medians over ``steps``."""
     import torch
     from rich.progress import track
 
+    cuda = side.template.is_cuda
+    jac = side.initial_jacobians().detach().clone().requires_grad_()
+    optimizer = torch.optim.Adam([jac], lr=LR)
     for i in range(warmup):
-        step(i)
-    times = []
-    cuda = torch.cuda.is_available()
-    for i in track(range(steps), description="timing steps", transient=True):
+        run_step(side, jac, optimizer, samples, terms, seed=i)
+    wall, cpu, parts = [], [], defaultdict(list)
+    for i in track(range(steps), description=f"timing {type(side).__name__}", transient=True):
         if cuda:
             torch.cuda.synchronize()
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         with torch.cuda.nvtx.range("njf step") if cuda else contextlib.nullcontext():  # for profilers
-            step(warmup + i)
+            run_step(side, jac, optimizer, samples, terms, seed=warmup + i)
         if cuda:
             torch.cuda.synchronize()
-        times.append(time.perf_counter() - start)
-    return 1000.0 * float(np.median(times))
+        wall.append(1000.0 * (time.perf_counter() - start))
+        cpu.append(1000.0 * (time.process_time() - start_cpu))
+        clock = _Clock(cuda)
+        run_step(side, jac, optimizer, samples, terms, seed=warmup + steps + i, clock=clock)
+        for part in PARTS:
+            parts[part].append(clock.ms[part])
+        parts["total"].append(sum(clock.ms.values()))
+    out = {f"{part}_ms": round(float(np.median(ms)), 3) for part, ms in parts.items() if any(ms)}
+    out |= {"step_ms": round(float(np.median(wall)), 3), "cpu_ms": round(float(np.median(cpu)), 3)}
+    if cuda:
+        out |= _kernel_figures(lambda: run_step(side, jac, optimizer, samples, terms, seed=warmup + 2 * steps), out["step_ms"])
+    return out
 
 
-def _warp_step(gv, gf, bv, bf, samples: int, device: str, chosen: list[str]):
+def _kernel_figures(step, step_ms: float) -> dict:
+    """``kernel_ms`` (summed GPU kernel time of one step, from torch's profiler, Warp's kernels
+    included: CUPTI sees every launch), ``kernels`` (their count) and ``kernel_share`` of ``step_ms``."""
     import torch
+    from torch.profiler import ProfilerActivity, profile
 
-    from tailor_warp import kernels as K
-
-    system = K.poisson_system(gv, gf, device, torch.float32)
-    topology = K.surface_topology(gv, gf, device)
-    body_mesh = K.body_mesh(bv, bf, device)
-    cyl = blocking_cylinders()
-    jac = K.jacobians_from_vertices(system, torch.as_tensor(gv, dtype=torch.float32, device=device)).requires_grad_()
-    optimizer = torch.optim.Adam([jac], lr=0.002)
-    extent = np.abs(gv).max(0)
-    box = 1.5 * np.stack([-extent, extent])  # as the fit does: no read-back of the points per step
-
-    def step(it: int) -> None:
-        v = K.vertices_from_jacobians(system, jac)
-        points = K.sample_surface(v, topology.faces, samples, seed=it)[0]
-        terms = {
-            "collision": lambda: K.collision_loss(points, body_mesh, EPS),
-            "blocking": lambda: K.blocking_loss(points, cyl),
-            "symmetry": lambda: K.symmetry_loss(points, bounds=box),
-            "laplacian": lambda: K.laplacian_loss(v, topology, "uniform"),
-            "normal": lambda: K.normal_consistency_loss(v, topology),
-        }
-        loss = sum(WEIGHTS[name] * terms[name]() for name in chosen)
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-
-    return step
-
-
-def _reference_step(gv, gf, bv, bf, samples: int, device: str, chosen: list[str]):
-    """The same step in plain torch + libigl, sharing only the prefactored cholespy solver."""
-    import igl
-    import scipy.sparse as sp
-    import torch
-
-    from tailor_warp import kernels as K
-
-    tdev = torch.device(device)
-    system = K.poisson_system(gv, gf, device, torch.float32)  # the same factor
-    nf = len(gf)
-    # igl.grad rows are [all x; all y; all z]; NJF reorders them per face: row 3f + d
-    g = igl.grad(gv, gf).tocoo()
-    face, axis = g.row % nf, g.row // nf
-    g = sp.csr_matrix((g.data, (3 * face + axis, g.col)), shape=(3 * nf, len(gv)))
-    mass = np.repeat(igl.doublearea(gv, gf) / 2.0, 3)
-    rhs_op = _torch_sparse(g.T @ sp.diags(mass), tdev)  # V x 3F
-    grad_op = _torch_sparse(g, tdev)
-    adjacency = igl.adjacency_matrix(gf).astype(np.float64)
-    uniform = sp.diags(1.0 / np.asarray(adjacency.sum(1)).ravel()) @ adjacency - sp.eye(len(gv))
-    lap_op = _torch_sparse(uniform, tdev)
-    topology = K.surface_topology(gv, gf, device)
-    pairs = topology.face_pairs.long()
-    faces = torch.as_tensor(gf, device=tdev).long()
-    components = system.components
-    cyl = blocking_cylinders()
-    ends, dirs, radii = (torch.as_tensor(a, dtype=torch.float32, device=tdev) for a in (cyl.ends, cyl.directions, cyl.radii))
-    bv64, bf64 = np.ascontiguousarray(bv, dtype=np.float64), np.ascontiguousarray(bf, dtype=np.int64)
-
-    class Solve(torch.autograd.Function):
-        @staticmethod
-        def forward(ctx, rhs):
-            return system.solve(rhs)
-
-        @staticmethod
-        def backward(ctx, grad):
-            return system.solve(grad.contiguous())
-
-    def poisson(jac):  # jac (F, 3 coords, 3 dirs) -> per-face rows (3F, 3 coords) as in NJF
-        rhs = torch.sparse.mm(rhs_op, jac.transpose(1, 2).reshape(3 * nf, 3).double())
-        phi = Solve.apply(rhs)
-        return (phi + (system.centroids - system.component_means(phi))[components]).float()
-
-    jac0 = torch.sparse.mm(grad_op, torch.as_tensor(gv, device=tdev)).reshape(nf, 3, 3).transpose(1, 2)
-    jac = jac0.float().contiguous().requires_grad_()
-    optimizer = torch.optim.Adam([jac], lr=0.002)
-
-    def step(it: int) -> None:
-        v = poisson(jac)
-        tri = v[faces]
-        normals = torch.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], dim=1)
-        generator = torch.Generator(device=tdev).manual_seed(it)
-        face_ids = torch.multinomial(normals.detach().norm(dim=1), samples, replacement=True, generator=generator)
-        r1, r2 = torch.rand(2, samples, 1, device=tdev, generator=generator)
-        s = r1.sqrt()
-        t = tri[face_ids]
-        points = (1 - s) * t[:, 0] + s * (1 - r2) * t[:, 1] + s * r2 * t[:, 2]
-
-        def collision():
-            dist, _, closest, _ = igl.signed_distance(
-                points.detach().double().cpu().numpy(), bv64, bf64, igl.SIGNED_DISTANCE_TYPE_PSEUDONORMAL
-            )
-            sign = torch.as_tensor(np.sign(dist), dtype=torch.float32, device=tdev)
-            d = sign * (points - torch.as_tensor(closest, dtype=torch.float32, device=tdev)).norm(dim=1)
-            return torch.relu(EPS - d).mean()
-
-        def blocking():
-            rel = points[:, None, :] - ends[None]
-            depth = (rel * dirs[None]).sum(-1)
-            radial = (rel - depth[..., None] * dirs[None]).norm(dim=-1)
-            return (depth * ((depth > 0) & (radial < radii[None]))).sum(1).mean()
-
-        def symmetry():
-            mirrored = points * torch.tensor([-1.0, 1.0, 1.0], device=tdev)
-            with torch.no_grad():  # nearest neighbours; both Chamfer directions are equal (see symmetry.py)
-                nn = torch.cat([torch.cdist(mirrored[s : s + CDIST_ROWS], points).argmin(1) for s in range(0, samples, CDIST_ROWS)])
-            return 2.0 * ((mirrored - points[nn]) ** 2).sum(1).mean()
-
-        def laplacian():
-            return (torch.sparse.mm(lap_op, v.double()) ** 2).sum(1).mean()
-
-        def normal():
-            unit = torch.nn.functional.normalize(normals, dim=1)
-            return (1 - (unit[pairs[:, 0]] * unit[pairs[:, 1]]).sum(1)).mean()
-
-        terms = {"collision": collision, "blocking": blocking, "symmetry": symmetry, "laplacian": laplacian, "normal": normal}
-        loss = sum(WEIGHTS[name] * terms[name]() for name in chosen)
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-
-    return step
-
-
-def _torch_sparse(matrix, device):
-    import torch
-
-    coo = matrix.tocoo()
-    indices = torch.as_tensor(np.stack([coo.row, coo.col]), dtype=torch.long)
-    return torch.sparse_coo_tensor(indices, torch.as_tensor(coo.data), coo.shape, device=device, check_invariants=False).coalesce()
-
+    with profile(activities=[ProfilerActivity.CPU, ProfilerActivity.CUDA]) as prof:
+        step()
+        torch.cuda.synchronize()
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "trace.json")
+        prof.export_chrome_trace(path)
+        with open(path) as f:
+            events = json.load(f).get("traceEvents", [])
+    kernels = [e for e in events if e.get("cat") == "kernel"]
+    kernel_ms = sum(float(e.get("dur", 0.0)) for e in kernels) / 1000.0
+    return {"kernel_ms": round(kernel_ms, 3), "kernels": len(kernels), "kernel_share": round(kernel_ms / step_ms, 3) if step_ms > 0 else None}
 
 def _time_solvers(n_vertices: int) -> dict:
     """Factor and solve times of the Poisson candidates on the skirt of ``n_vertices``."""
