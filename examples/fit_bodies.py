@@ -13,10 +13,12 @@ Run:
 
     python examples/fit_bodies.py [--templates dress_aline_maxi] [--fit '{"length": "midi"}'] [--iterations 600]
     python examples/fit_bodies.py --templates all --json table.json
-    python examples/fit_bodies.py --library LIB --templates my_shirt,my_skirt --simcheck
+    python examples/fit_bodies.py --library LIB --templates my_shirt,my_skirt --settle --simcheck
 
 ``--library`` adds user template libraries (garments made by ``tailor templates import``, which
-are retargeted to each body); ``--simcheck`` drapes each fitted garment and prints its verdict.
+are retargeted to each body); ``--settle`` settles each garment whose fit passed, as ``tailor fit``
+and ``tailor generate`` do (:mod:`tailor_warp.sim.settle`); ``--simcheck`` drapes each garment
+(settled, or as fitted) and prints its verdict.
 """
 
 from __future__ import annotations
@@ -57,7 +59,8 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=600)
     parser.add_argument("--samples", type=int, help="default: the fit's own (5000 on the CPU, 50000 on CUDA)")
     parser.add_argument("--library", action="append", default=[], metavar="DIR", help="a user template library (repeatable)")
-    parser.add_argument("--simcheck", action="store_true", help="also drape each fitted garment and print simcheck's verdict")
+    parser.add_argument("--settle", action="store_true", help="settle each garment whose fit passed, as 'tailor fit' does")
+    parser.add_argument("--simcheck", action="store_true", help="also drape each garment and print simcheck's verdict")
     parser.add_argument("--json", help="also write the reports to this file")
     args = parser.parse_args()
 
@@ -81,6 +84,12 @@ def main() -> None:
             targets = ", ".join(f"{t.kind} {t.error_cm:.2f}" + (f" ({t.spread_cm:.2f})" if t.kind == "hem_height" else "")
                                 for t in report.targets)
             verdict = "pass" if report.passed else "FAIL " + "; ".join(report.failures())
+            settled = None
+            if args.settle and report.passed:  # as 'tailor fit': a failed fit is delivered as fitted
+                from tailor_warp.sim.settle import settle
+
+                [fitted], settled = settle(body, [fitted], progress=False)
+                verdict += f"  settled {settled.settled_frame}"
             sim = None
             if args.simcheck:
                 from tailor_warp.sim import simcheck
@@ -91,6 +100,7 @@ def main() -> None:
                   f"{report.min_angle_after_deg:>9.1f} {report.flipped_faces:>7} {report.seconds:>6.0f}  {targets}  {verdict}",
                   flush=True)
             rows.append({"body": name, "body_spec": BODIES[name], **report.to_dict(),
+                         **({"settle": settled.to_dict()} if settled is not None else {}),
                          **({"simcheck": sim.to_dict()} if sim is not None else {})})
     if args.json:
         with open(args.json, "w") as f:

@@ -211,6 +211,24 @@ def test_pattern_uvs_are_kept_and_an_atlas_is_not_taken_for_one(body):
     assert sewing_pattern(v, f, atlas, indices.astype(np.int64)) is None
 
 
+def test_mirror_partners_are_found_about_the_garments_own_plane(body):
+    """The pattern skirt is built mirror symmetric about x = 0; moved 55 cm aside, every vertex's
+    partner is still the one at its mirror image about the garment's own mid-plane (brute force
+    here), and a vertex moved 1 cm off its mirror image, and its partner, have none."""
+    from tailor_warp.garments.register import mirror_partners
+
+    v, _, _ = pattern_skirt(body)
+    v = np.unique(np.round(v, 9), axis=0) + [0.55, 0.0, 0.0]  # the seams' doubled vertices welded, as the importer does
+    reflected = v * [-1.0, 1.0, 1.0] + [1.1, 0.0, 0.0]
+    nearest = np.linalg.norm(reflected[:, None] - v[None], axis=2).argmin(axis=1)
+    found = mirror_partners(v)
+    assert (found >= 0).all() and (found == nearest).all()
+    moved = np.flatnonzero(np.abs(v[:, 0] - 0.55) > 0.05)[0]
+    v[moved, 2] += 0.01
+    found = mirror_partners(v)
+    assert found[moved] == -1 and found[nearest[moved]] == -1 and (found >= 0).sum() == len(v) - 2
+
+
 def test_only_exact_mirror_pairs_are_kept_symmetric_by_the_retarget():
     from tailor_warp.garments.retarget import exact_mirror_pairs
     from tailor_warp.types import Garment
@@ -245,6 +263,19 @@ def test_import_finds_units_axes_place_and_pattern(imported, body):
     assert skirt.pattern_uv is None  # no UVs in the file: unwrapped, not a pattern
     panels = garments["pattern_skirt"]
     assert panels.pattern_uv is not None and len(panels.panels) == 2
+
+
+def test_a_symmetric_foreign_garment_stays_its_own_mirror_image(imported):
+    """The pattern skirt is modelled mirror symmetric; registered and relaxed onto a body that is not
+    quite symmetric, it must stay so (every vertex within a millimetre of the mirrored garment), or
+    its mirror map is incomplete and the fit falls back to the sample Chamfer, which pulled its hem
+    up 32 cm."""
+    from scipy.spatial import cKDTree
+
+    for name in ("pattern_skirt", "game_skirt"):
+        v = imported[0][name].vertices
+        gap, _ = cKDTree(v * [-1.0, 1.0, 1.0]).query(v)
+        assert gap.max() < 0.001, (name, gap.max())
 
 
 def test_a_pattern_read_from_gltf_uvs_keeps_every_triangle_in_style3d(imported, body):

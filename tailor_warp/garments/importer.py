@@ -28,7 +28,14 @@ from pathlib import Path
 import numpy as np
 
 from tailor_warp.errors import InputFileError, InvalidMeshError, InvalidParameterError, unknown_name_error
-from tailor_warp.garments.register import labelled_openings, openings, registered, relaxed_to_source, sewing_pattern
+from tailor_warp.garments.register import (
+    labelled_openings,
+    mirror_partners,
+    openings,
+    registered,
+    relaxed_to_source,
+    sewing_pattern,
+)
 from tailor_warp.spec import GARMENT_CATEGORIES, BodySpec
 from tailor_warp.types import Body, Garment
 
@@ -38,7 +45,6 @@ MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".usd", ".usda", ".usdc", ".usdz", ".p
 UNIT_SCALES = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
 SMALL_COMPONENT = 0.02  # components with less than this fraction of the largest one's area are dropped
 WELD_TOLERANCE = 1e-6  # of the bounding box diagonal
-MIRROR_TOLERANCE = 0.003  # m: vertices this close to another's mirror image are mirror pairs
 # file frame -> our frame (Y up, facing +Z): each row maps a file axis
 ORIENTATIONS = {
     "y_up": np.eye(3),
@@ -269,7 +275,7 @@ def import_garment(path: Path | str, body: Body, name: str, category: str | None
                      len(pattern.panels), pattern.meters_per_uv, 100 * pattern.spread)
     else:
         uv, uv_faces = _unwrapped(vertices, faces)
-    vertices = relaxed_to_source(vertices, faces, modelled, body, device)
+    vertices = relaxed_to_source(vertices, faces, modelled, body, device, mirror_partners(modelled))
     garment = _garment(name, category, vertices, faces.astype(np.int32), uv, np.asarray(uv_faces, dtype=np.int32), body,
                        *((pattern.panels, pattern.panel_of_face) if pattern else ()))
     if pattern is not None:
@@ -281,8 +287,6 @@ def import_garment(path: Path | str, body: Body, name: str, category: str | None
 
 def _garment(name: str, category: str, vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray, uv_faces: np.ndarray,
              body: Body, panels: list[str] | None = None, panel_of_face: np.ndarray | None = None) -> Garment:
-    from scipy.spatial import cKDTree
-
     from tailor_warp.garments.skinning import transfer_skin_weights
 
     if panel_of_face is None:
@@ -293,8 +297,7 @@ def _garment(name: str, category: str, vertices: np.ndarray, faces: np.ndarray, 
     except InvalidMeshError:
         log.warning("garment %r: its boundary is not manifold, so its openings are not labelled", name)
         boundaries = {}
-    dist, mirror = cKDTree(vertices).query(vertices * [-1.0, 1.0, 1.0])
-    mirror = np.where(dist < MIRROR_TOLERANCE, mirror, -1).astype(np.int32)
+    mirror = mirror_partners(vertices)
     joints, weights = transfer_skin_weights(vertices, faces, body)
     return Garment(name=name, template=name, category=category, vertices=vertices, faces=faces, uv=uv, uv_faces=uv_faces,
                    panels=panels, panel_of_face=panel_of_face, boundaries=boundaries, mirror=mirror,

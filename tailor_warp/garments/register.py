@@ -44,6 +44,12 @@ log = logging.getLogger(__name__)
 LIMB_RAMP = 0.3
 LIMB_REACH = 2.0  # a vertex farther from the limb's axis than this many cuff radii (plus the falloff) does not turn
 RADIAL_FALLOFF = 0.1  # m over which the weight falls to 0 away from the limb's axis
+# m: a vertex this close to another's mirror image is its partner. Partners are found on the garment
+# as modelled, where its author's symmetry is exact: after the relaxation onto a body (itself not
+# quite symmetric) a third of a T-pose shirt's vertices were more than 3 mm from any mirror image,
+# and without a complete mirror map the fit's L_sym falls back to the sample Chamfer, whose pull
+# at the open edges drew a pattern skirt's hem up 32 cm over 600 iterations
+MIRROR_TOLERANCE = 0.003
 PATTERN_SPREAD = 0.05  # 3D/UV edge-length ratios within 5 % (middle 80 % of edges) are one scale
 PATTERN_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}  # what a UV unit can be in meters
 
@@ -196,21 +202,46 @@ def registered(vertices: np.ndarray, faces: np.ndarray, body: Body, category: st
     return unposed, boundaries
 
 
-def relaxed_to_source(vertices: np.ndarray, faces: np.ndarray, source: np.ndarray, body: Body, device: str = "cpu") -> np.ndarray:
+def mirror_partners(vertices: np.ndarray) -> np.ndarray:
+    """(V,) each vertex's mirror partner, -1 where it has none: the vertex nearest its mirror image
+    about the garment's own mid-plane (x at the centre of its box), when that is within
+    ``MIRROR_TOLERANCE`` and the two are each other's nearest (a vertex on the plane is its own)."""
+    from scipy.spatial import cKDTree
+
+    v = np.asarray(vertices, dtype=np.float64)
+    mid = 0.5 * float(v[:, 0].min() + v[:, 0].max())
+    dist, partner = cKDTree(v).query(v * [-1.0, 1.0, 1.0] + [2.0 * mid, 0.0, 0.0])
+    partner = np.where(dist < MIRROR_TOLERANCE, partner, -1)
+    mutual = (partner >= 0) & (partner[np.maximum(partner, 0)] == np.arange(len(v)))
+    return np.where(mutual, partner, -1).astype(np.int32)
+
+
+def symmetrized(vertices: np.ndarray, mirror: np.ndarray) -> np.ndarray:
+    """``vertices`` with every partnered pair made each other's mirror image about x = 0 (their mean)."""
+    out = np.array(vertices, dtype=np.float64)
+    has = mirror >= 0
+    out[has] = 0.5 * (out[has] + out[mirror[has]] * [-1.0, 1.0, 1.0])
+    return out
+
+
+def relaxed_to_source(vertices: np.ndarray, faces: np.ndarray, source: np.ndarray, body: Body, device: str = "cpu",
+                      mirror: np.ndarray | None = None) -> np.ndarray:
     """The registered ``vertices`` relaxed onto ``body`` with every edge pulled back to its length in
-    ``source`` (the garment as modelled), outside the body.
+    ``source`` (the garment as modelled), outside the body, ``mirror`` partners kept each other's
+    mirror image (:func:`mirror_partners` of ``source``; none when not given).
 
     Turning a sleeve down from a T-pose compresses the underarm and stretches the shoulder; the
-    modelled lengths are the fabric's own, so the relaxation (:func:`tailor_warp.garments.relax.relax`,
-    no mirroring: a foreign mesh's mirror partners are approximate) gives them back where the pose
-    change took them away, and the drape does not start from a stretched or squashed rest.
+    modelled lengths are the fabric's own, so the relaxation (:func:`tailor_warp.garments.relax.relax`)
+    gives them back where the pose change took them away, and the drape does not start from a
+    stretched or squashed rest.
     """
     from tailor_warp.garments.relax import body_collider, relax
 
     f = np.asarray(faces, dtype=np.int64)
     edges = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1), axis=0)
     rest = np.linalg.norm(source[edges[:, 0]] - source[edges[:, 1]], axis=1)
-    return relax(vertices, edges, rest, np.full(len(vertices), -1, dtype=np.int32), f, body_collider(body, device))
+    mirror = np.full(len(vertices), -1, dtype=np.int32) if mirror is None else np.asarray(mirror, dtype=np.int32)
+    return relax(symmetrized(vertices, mirror), edges, rest, mirror, f, body_collider(body, device))
 
 
 def uv_charts(uv_faces: np.ndarray, count: int) -> np.ndarray:
