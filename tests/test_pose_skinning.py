@@ -1,7 +1,8 @@
 """Test poses and garment skin weights that survive them.
 
 Poses are measured on the posed joint positions (angles between bone vectors); inpainting against
-an analytic harmonic field; penetration by libigl's winding-number signed distance to the posed body.
+an analytic harmonic field; penetration by tailor_warp.sim.pose (UsdSkel's skinning, libigl's
+winding-number signed distance to the posed body), which tests/test_pose_check.py tests.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from tailor_warp.body import build_body, pose_skeleton, skin_points
+from tailor_warp.body import build_body, pose_skeleton
 from tailor_warp.body.posing import POSES, named_pose
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.garments.skinning import LEG_BAND_M, inpainted_weights, nearest_faces, reliable_matches
@@ -107,41 +108,60 @@ def test_a_top_is_weighted_to_the_legs_only_at_its_hem(body, tshirt):
     np.testing.assert_allclose(tshirt.skin_weights.sum(axis=1), 1.0, atol=1e-6)
 
 
-def _inside_fraction(body, garment, pose: str) -> tuple[float, float]:
-    """(fraction of garment vertices more than 2 mm inside the posed body, deepest in m), LBS-posed both."""
-    import igl
-
-    posed = pose_skeleton(body.skeleton, named_pose(body.skeleton, pose))
-    skin = skin_points(body.vertices, body.skin_joints, body.skin_weights, body.skeleton, posed)
-    cloth = skin_points(garment.vertices, garment.skin_joints, garment.skin_weights, body.skeleton, posed)
-    signed = igl.signed_distance(cloth, skin, body.faces.astype(np.int64), sign_type=igl.SIGNED_DISTANCE_TYPE_WINDING_NUMBER)[0]
-    return float((signed < -0.002).mean()), float(-signed.min())
-
-
 BODIES = {
     "average": BodySpec(),
     "short_heavy_woman": BodySpec(phenotypes={"gender": 1.0, "weight": 1.0}, height_cm=152),
     "tall_slim_man": BodySpec(phenotypes={"gender": 0.0, "weight": 0.1, "muscle": 0.4}, height_cm=192),
 }
 OUTFITS = {"tshirt_trousers": ("tshirt", "trousers"), "longsleeve_skirt": ("longsleeve", "skirt_aline"), "tanktop_shorts": ("tanktop", "shorts")}
-# Known short of the 0.5 % target (see the report in the commit that added this): the A-pose tops' loose sides sit where
-# the lowered arms come down, which linear blend skinning cannot resolve (the cloth must be pushed aside: a drape in the pose).
+# Known short of the 0.5 % target, measured by tailor_warp.sim.pose (UsdSkel skinning, winding-number distance, body
+# self-contact not counted): the A-pose tops' loose sides sit where the lowered arms come down, 3-4 cm off the torso.
+# Linear blend skinning cannot clear them: of the t-shirt's vertices inside the average body in arms-down, 96 % are
+# carried outside by none of the joints they could blend (their own, or any weighted on the skin within 10 cm), and a
+# least-squares optimiser over those blends (pose-aware weights, tried) only moved arms-down 5.34 -> 5.27 % and walk
+# 1.30 -> 1.13 %. The cloth must be pushed aside, which is the posed drape's job (tailor simcheck --pose).
+# Strict: a fix shows up as XPASS.
 SHORT = {"arms-down", "walk"}
+
+
+def _pose_params(poses):
+    return [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason="LBS cannot clear a top's loose sides: see SHORT"))
+            if p in SHORT else p for p in poses]
+
+
+@pytest.mark.parametrize("pose", _pose_params(POSES))
+def test_skinned_outfit_stays_out_of_the_posed_average_body(body, tshirt, trousers, pose):
+    """The fast single-body pose test: the t-shirt and trousers skinned into each test pose."""
+    from tailor_warp.sim.pose import garment_in_pose
+
+    results = {g.name: garment_in_pose(body, g, named_pose(body.skeleton, pose)) for g in (tshirt, trousers)}
+    print(pose, {name: f"{r.inside * 100:.2f} % inside, {r.excluded * 100:.2f} % excluded" for name, r in results.items()})
+    assert all(r.passed for r in results.values()), results
+
+
+@pytest.fixture(scope="module")
+def trousers(body):
+    from tailor_warp.garments import build_garment
+
+    return build_garment("trousers", body, device="cpu")
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("outfit", list(OUTFITS))
 @pytest.mark.parametrize("body_name", list(BODIES))
 def test_skinned_garments_stay_out_of_the_posed_body(body_name, outfit):
+    """The acceptance: 3 bodies x 3 outfits in every test pose; the poses in SHORT are printed, not asserted."""
     from tailor_warp.garments import build_garment
+    from tailor_warp.sim.pose import garment_in_pose
 
     body = build_body(BODIES[body_name])
     garments = [build_garment(t, body, device="cpu") for t in OUTFITS[outfit]]
     failures = []
     for pose in POSES:
         for garment in garments:
-            fraction, deepest = _inside_fraction(body, garment, pose)
-            print(f"{body_name} {garment.name} {pose}: {fraction * 100:.2f} % inside (deepest {deepest * 1000:.0f} mm)")
-            if fraction > 0.005 and pose not in SHORT:
-                failures.append((garment.name, pose, fraction))
+            result = garment_in_pose(body, garment, named_pose(body.skeleton, pose))
+            print(f"{body_name} {garment.name} {pose}: {result.inside * 100:.2f} % inside (deepest {result.deepest * 1000:.0f} mm),"
+                  f" {result.excluded * 100:.2f} % at body self-contact")
+            if not result.passed and pose not in SHORT:
+                failures.append((garment.name, pose, result.inside))
     assert failures == []

@@ -176,6 +176,19 @@ POSES: dict[str, dict[str, np.ndarray]] = {
 
 def named_pose(skeleton: Skeleton, name: str) -> np.ndarray:
     """Local rotations (J, 3, 3) of the test pose ``name`` (a key of :data:`POSES`)."""
+    return pose_between(skeleton, name, 1.0)
+
+
+def pose_between(skeleton: Skeleton, name: str, amount: float) -> np.ndarray:
+    """Local rotations (J, 3, 3) ``amount`` of the way from rest (0) to the test pose ``name`` (1).
+
+    Each joint's world turn is scaled along its own axis (its rotation vector times ``amount``),
+    so a sequence of amounts is a smooth kinematic motion into the pose.
+    """
+    from scipy.spatial.transform import Rotation
+
     if name not in POSES:
         raise unknown_name_error("pose", name, POSES)
-    return world_rotations_pose(skeleton, POSES[name])
+    amount = check_range("pose", "amount", amount, 0.0, 1.0)
+    turns = {joint: Rotation.from_rotvec(amount * Rotation.from_matrix(r).as_rotvec()).as_matrix() for joint, r in POSES[name].items()}
+    return world_rotations_pose(skeleton, turns)

@@ -64,8 +64,14 @@ def simcheck(
     thresholds: Thresholds = DEFAULT_THRESHOLDS,
     device: str | None = None,
     progress: bool = True,
+    pose: str | None = None,
 ) -> SimResult:
-    """Check, drape and measure every garment on ``body``; the report has one verdict per garment."""
+    """Check, drape and measure every garment on ``body``; the report has one verdict per garment.
+
+    ``pose`` (a name of ``tailor_warp.body.posing.POSES``) moves the body from rest into that pose
+    during the drape (``tailor_warp.sim.pose``); the drape checks then read the posed state, and
+    each garment also gets ``posed_skin_inside``, its own skin weights judged in that pose.
+    """
     from tailor_warp.devices import resolve_device
     from tailor_warp.kernels import body_mesh, signed_distance
 
@@ -74,6 +80,12 @@ def simcheck(
     names = [g.name for g in garments]
     if len(set(names)) != len(names):
         raise InvalidParameterError(f"garment names must be unique: got {names}")
+    if pose is not None and settings.arms_down:
+        raise InvalidParameterError(f"simcheck was given both arms_down and pose {pose!r}: choose one body motion")
+    if pose is not None:
+        from tailor_warp.body.posing import named_pose
+
+        named_pose(body.skeleton, pose)  # an unknown pose is bad input before anything heavy
     device = resolve_device(device)
     body_v, body_f = checked_mesh(body.vertices, body.faces, "body")
     body_bvh = body_mesh(body_v, body_f, device=device)
@@ -90,16 +102,25 @@ def simcheck(
         depth = max(float(-body_sdf(v).min()), 0.0)
         checks.append(Check("rest_penetration_depth", depth, thresholds.rest_penetration_depth, "m", note="deepest fitted vertex inside the body"))
         blocked = [c.name for c in checks if c.name in BLOCKING_CHECKS and not c.passed]
+        if pose is not None:
+            from tailor_warp.sim.pose import pose_check
+
+            checks.append(pose_check(body, g, pose))
         reports[g.name] = GarmentReport(g.name, fab.name, len(v), checks, simulated=not blocked)
         if blocked:
             log.warning("garment %r is not simulated: %s failed", g.name, ", ".join(blocked))
         else:
             cloths.append(Cloth(g.name, v, f, fab, pattern=garment_pattern(g)))
 
-    result = SimResult(SimReport(list(reports.values()), settings.to_dict(), thresholds.to_dict(), device, 0, 0.0), fps=settings.fps)
+    drape_settings = {**settings.to_dict(), **({"pose": pose} if pose is not None else {})}
+    result = SimResult(SimReport(list(reports.values()), drape_settings, thresholds.to_dict(), device, 0, 0.0), fps=settings.fps)
     if not cloths:
         return result
     body_frames = _arms_down_frames(body) if settings.arms_down else None
+    if pose is not None:
+        from tailor_warp.sim.pose import pose_sequence
+
+        body_frames = pose_sequence(body, pose, settings.frames)
     run = drape(body_v, body_f, cloths, settings, device=device, body_frames=body_frames, progress=progress,
                 static_motion=thresholds.static_motion, non_static_percent=thresholds.non_static_percent)
     # with a pose sequence the checks measure against the final pose, where the cloth came to rest
@@ -148,6 +169,7 @@ def simcheck_avatar(
     device: str | None = None,
     progress: bool = True,
     write: bool = True,
+    pose: str | None = None,
 ) -> SimResult:
     """:func:`simcheck` on the avatar at ``avatar_usda``; with ``write``, drape.usdc and report.json beside it."""
     from tailor_warp.body import read_body
@@ -162,7 +184,8 @@ def simcheck_avatar(
     garments = read_garments(avatar_usda)
     if not garments:
         raise InvalidMeshError(f"avatar {str(avatar_usda)!r} has no garments under /Avatar/Garments: add one with 'tailor fit --template NAME' first")
-    result = simcheck(body, garments, fabric=fabric, settings=settings, thresholds=thresholds, device=device, progress=progress)
+    result = simcheck(body, garments, fabric=fabric, settings=settings, thresholds=thresholds, device=device, progress=progress,
+                      pose=pose)
     if write:
         if result.positions:
             write_drape_layer(avatar_usda, result.positions, result.vertex_strain, result.fps)
