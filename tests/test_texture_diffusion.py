@@ -343,6 +343,65 @@ def test_sdedit_refinement_rebakes_seen_texels_and_keeps_the_rest(tiny):
         sdedit_refine(pipeline, albedo, v, f, uv, uvf, "a skirt", settings=_settings(), edit_mask=edit[:10])
 
 
+def _chart_texels(uv: np.ndarray, uv_faces: np.ndarray, size: int) -> np.ndarray:
+    """(size, size) bool: texel centres inside some UV triangle, each triangle tested against every
+    texel centre of its bounding box (barycentric weights >= -1e-9)."""
+    inside = np.zeros((size, size), dtype=bool)
+    for a, b, c in np.asarray(uv, dtype=np.float64)[uv_faces]:
+        lo, hi = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
+        cols = np.arange(max(int(lo[0] * size) - 1, 0), min(int(hi[0] * size) + 2, size))
+        rows = np.arange(max(int((1.0 - hi[1]) * size) - 1, 0), min(int((1.0 - lo[1]) * size) + 2, size))
+        col, row = np.meshgrid(cols, rows)
+        p = np.stack([(col + 0.5) / size, 1.0 - (row + 0.5) / size], axis=-1)
+        area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
+        wb = ((p[..., 0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (p[..., 1] - a[1])) / area
+        wc = ((b[0] - a[0]) * (p[..., 1] - a[1]) - (p[..., 0] - a[0]) * (b[1] - a[1])) / area
+        inside[row, col] |= (wb >= -1e-9) & (wc >= -1e-9) & (wb + wc <= 1.0 + 1e-9)
+    return inside
+
+
+def test_the_stage_paints_with_the_tiny_models_folder_then_refines_by_sdedit(tiny, monkeypatch):
+    """backend=diffusers through the texture stage, the tiny models' folder as its model: the first
+    pass lands on the charts (found here by barycentric tests at texel centres) and sees at least
+    99.5 % of their texels, the stage fills the rest, and its albedo is the SDEdit pass's output,
+    which started from the filled first pass and redid the texels the views saw obliquely."""
+    from test_texture_refine import tube_garment
+
+    from tailor_warp.spec import GarmentSpec
+    from tailor_warp.texture import diffusion
+    from tailor_warp.texture.stage import texture_garments
+
+    calls = {}
+
+    def spying(name):
+        original = getattr(diffusion, name)
+
+        def spy(*args, **kwargs):
+            calls[name] = (args, kwargs, original(*args, **kwargs))
+            return calls[name][2]
+
+        return spy
+
+    for name in ("diffusion_texture", "sdedit_refine"):
+        monkeypatch.setattr(diffusion, name, spying(name))
+    garment, size = tube_garment(), 64
+    spec = GarmentSpec("upper", "tshirt", texture_description="red striped shirt")
+    (result,) = texture_garments([spec], [garment], backend="diffusers", model_dir=str(tiny[1]), device="cpu", size=size,
+                                 diffusion=_settings(resolution=64, refine_strength=0.5))
+    first = calls["diffusion_texture"][2]
+    charts = _chart_texels(garment.uv, garment.uv_faces, size)
+    seen = first.weight > 0
+    assert not seen[~charts].any()
+    assert seen[charts].mean() >= 0.995
+    assert result.figures["coverage"] >= 0.995 and result.figures["views"] == 6
+    args, kwargs, refined = calls["sdedit_refine"]
+    start = args[1]  # the albedo SDEdit started from: the first pass where seen (seam texels averaged), filled elsewhere
+    assert np.isfinite(start).all() and (np.abs(start[seen] - first.albedo[seen]).max(axis=1) < 1e-6).mean() > 0.9
+    np.testing.assert_allclose(kwargs["edit_mask"], 1.0 - first.weight / first.weight.max(), atol=1e-6)
+    np.testing.assert_array_equal(result.albedo, np.round(np.clip(refined.albedo, 0.0, 1.0) * 255.0).astype(np.uint8))
+    assert np.abs(refined.albedo - start)[seen].mean() > 1e-3
+
+
 def test_depth_control_image_and_view_prompts_follow_the_renders():
     from tailor_warp.texture.diffusion import depth_control_image, view_prompt
     from tailor_warp.texture.render import equator_cameras, render_views

@@ -40,18 +40,13 @@ def test_an_unknown_format_is_refused(tmp_path):
 
 def test_the_diffusers_result_is_refined_and_reported(monkeypatch):
     """The backend's albedo has holes where no view looked; the stage fills them and states the coverage."""
-    from test_texture_refine import _two_panel_tube
+    from test_texture_refine import tube_garment
 
     from tailor_warp.spec import GarmentSpec
     from tailor_warp.texture import diffusion
     from tailor_warp.texture.stage import texture_garments
 
-    vertices, faces, uv, uv_faces, _ = _two_panel_tube()
-    from tailor_warp.types import Garment
-
-    garment = Garment("tube", "tube", "upper", vertices, faces.astype(np.int32), uv, uv_faces.astype(np.int32), ["a", "b"],
-                      np.zeros(len(faces), np.int32), {}, -np.ones(len(vertices), np.int32),
-                      np.zeros((len(vertices), 1), np.int32), np.ones((len(vertices), 1), np.float32))
+    garment = tube_garment()
     prompts = []
 
     def painted(pipeline, v, f, t, tf, prompt, settings, symmetric, seed, occluders):
@@ -65,7 +60,9 @@ def test_the_diffusers_result_is_refined_and_reported(monkeypatch):
     monkeypatch.setattr(diffusion, "diffusion_texture", painted)
     monkeypatch.setattr("tailor_warp.texture.stage._diffusion_pipeline", lambda model_dir, device: object())
     spec = GarmentSpec("upper", "tshirt", texture_description="faded blue watercolour flowers")
-    (result,) = texture_garments([spec], [garment], backend="diffusers", model_dir="unused", device="cpu")
+    # refine_strength 0: no SDEdit pass (it would run the stand-in pipeline, which has nothing to run)
+    (result,) = texture_garments([spec], [garment], backend="diffusers", model_dir="unused", device="cpu",
+                                 diffusion=diffusion.DiffusionSettings(refine_strength=0.0))
     assert prompts == ["faded blue watercolour flowers"]
     assert result.figures["backend"] == "diffusers" and result.figures["views"] == 6
     assert result.figures["coverage"] == 1.0

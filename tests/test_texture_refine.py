@@ -43,6 +43,16 @@ def _two_panel_tube():
     return (np.array(vertices), np.array(faces), np.array(uv, dtype=np.float32), np.array(uv_faces), np.array(chart))
 
 
+def tube_garment():
+    """The two-panel tube as a :class:`~tailor_warp.types.Garment` (no pattern, no mirror map), for the stage."""
+    from tailor_warp.types import Garment
+
+    vertices, faces, uv, uv_faces, _ = _two_panel_tube()
+    return Garment("tube", "tube", "upper", vertices, faces.astype(np.int32), uv, uv_faces.astype(np.int32), ["a", "b"],
+                   np.zeros(len(faces), np.int32), {}, -np.ones(len(vertices), np.int32),
+                   np.zeros((len(vertices), 1), np.int32), np.ones((len(vertices), 1), np.float32))
+
+
 @pytest.fixture(scope="module")
 def tube():
     vertices, faces, uv, uv_faces, chart = _two_panel_tube()

@@ -38,6 +38,7 @@ import numpy as np
 import torch
 
 from tailor_warp.errors import InputFileError, InvalidParameterError, check_range
+from tailor_warp.progress import progress_bar
 from tailor_warp.texture.bake import bake, reproject
 from tailor_warp.texture.diffusion_attention import (
     MAX_JOINT_TOKENS,
@@ -73,7 +74,7 @@ class DiffusionSettings:
     attention: LocalAttentionSettings | None = field(default_factory=LocalAttentionSettings)
     negative_prompt: str = "blurry, low quality, text, watermark, shadows, harsh lighting"
     view_prompts: bool = True  # append "front view" / "side view" / "back view" per view, as SyncMVD does
-    refine_strength: float = 0.35  # SDEdit: how far the refinement pass noises the texture (0 .. 1)
+    refine_strength: float = 0.35  # SDEdit: how far the refinement pass noises the texture (0 .. 1; 0: the stage skips it)
 
     def __post_init__(self) -> None:
         if self.steps < 1 or self.views < 1 or self.resolution < 8 or self.texture_size < 1 or self.latent_texture_size < 1:
@@ -273,7 +274,7 @@ class _Denoiser:
         if self.processor is not None:
             set_symmetric_local_attention(self.unet, self.processor)
         try:
-            with _progress_bar(progress, len(timesteps)) as advance, torch.no_grad():
+            with progress_bar("texture diffusion", len(timesteps), progress) as advance, torch.no_grad():
                 for t in timesteps:
                     t = int(t)
                     x0, eps = self._predict(latents, t)
@@ -396,20 +397,6 @@ def _vae_dtype(vae, dtype: torch.dtype):
         yield
     finally:
         vae.to(dtype=own)
-
-
-@contextlib.contextmanager
-def _progress_bar(enabled: bool, total: int):
-    """A rich progress bar over the denoising steps on stderr (a no-op when not enabled); yields ``advance()``."""
-    if not enabled:
-        yield lambda: None
-        return
-    from rich.console import Console
-    from rich.progress import Progress
-
-    with Progress(console=Console(stderr=True), transient=True) as bar:
-        task = bar.add_task("texture diffusion", total=total)
-        yield lambda: bar.advance(task)
 
 
 def _import_diffusers():

@@ -118,14 +118,17 @@ class TexturedGarment:
 
 def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backend: str = "procedural",
                      model_dir: str | None = None, body=None, designs: list[FabricDesign] | None = None,
-                     device: str | None = None, size: int | None = None) -> list[TexturedGarment]:
+                     device: str | None = None, size: int | None = None, diffusion=None) -> list[TexturedGarment]:
     """Texture every garment as its spec asks (``designs`` override the specs' own), in order.
 
     ``size`` is the texture side (default: at least :data:`MIN_TEXELS_PER_CM` on each garment).
 
     ``procedural`` draws the design; ``diffusers`` paints the albedo with the diffusion backend from
     the spec's texture description (``model_dir``: a local SDXL + depth ControlNet folder), fills what
-    no view saw (:mod:`~tailor_warp.texture.refine`) and keeps the design's relief and roughness.
+    no view saw (:mod:`~tailor_warp.texture.refine`), refines it by SDEdit (the paper's UV
+    refinement; ``refine_strength`` 0 turns it off) and keeps the design's relief and roughness.
+    ``diffusion`` is the backend's :class:`~tailor_warp.texture.diffusion.DiffusionSettings`
+    (default: the paper's); its texture size is each garment's.
     """
     import time
 
@@ -147,7 +150,7 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
         if pipeline is not None:
             occluders = [(body.vertices, body.faces)] if body is not None else []
             occluders += [(g.vertices, g.faces) for g in garments if g is not garment]
-            albedo, coverage, views = _diffusion_albedo(pipeline, garment, spec, texture, seed + index, occluders)
+            albedo, coverage, views = _diffusion_albedo(pipeline, garment, spec, texture, seed + index, occluders, diffusion)
         else:
             coverage = float(np.isfinite(albedo[texture.space.inside]).all(axis=1).mean())
         figures = {
@@ -206,17 +209,28 @@ def _diffusion_pipeline(model_dir: str, device: str | None):
     return load_texture_pipeline(model_dir, device="cuda" if device.startswith("cuda") else "cpu")
 
 
-def _diffusion_albedo(pipeline, garment: Garment, spec, texture: GarmentTexture, seed: int, occluders: list):
-    """The diffusion backend's albedo at the texture's size, unseen texels filled: (albedo, coverage, views)."""
-    from tailor_warp.texture.diffusion import DiffusionSettings, diffusion_texture
+def _diffusion_albedo(pipeline, garment: Garment, spec, texture: GarmentTexture, seed: int, occluders: list, settings):
+    """The diffusion backend's albedo at the texture's size, unseen texels filled, then refined by
+    SDEdit where ``settings.refine_strength`` > 0: (albedo, coverage, views).
+
+    The SDEdit pass redoes each texel by one minus its first-pass weight over the largest (the
+    paper's texture mask): what the views saw head-on stays, what they saw obliquely is redone.
+    """
+    from tailor_warp.texture.diffusion import DiffusionSettings, diffusion_texture, sdedit_refine
     from tailor_warp.texture.refine import refine
 
     prompt = spec.texture_description or spec.description or f"{spec.pattern} {spec.material} {spec.template}"
-    settings = DiffusionSettings(texture_size=texture.size)
-    result = diffusion_texture(pipeline, garment.vertices, garment.faces, garment.uv, garment.uv_faces, prompt, settings,
-                               symmetric=spec.symmetric_texture, seed=seed, occluders=occluders)
+    settings = dataclasses.replace(settings or DiffusionSettings(), texture_size=texture.size)
+    mesh = (garment.vertices, garment.faces, garment.uv, garment.uv_faces)
+    result = diffusion_texture(pipeline, *mesh, prompt, settings, symmetric=spec.symmetric_texture, seed=seed,
+                               occluders=occluders)
     refined = refine(result.albedo, result.weight, texture.surface, texture.texels)
-    return refined.texture, refined.coverage, len(result.renders)
+    albedo = refined.texture
+    if settings.refine_strength > 0.0:
+        edit = 1.0 - result.weight / max(float(result.weight.max()), 1e-12)
+        albedo = sdedit_refine(pipeline, albedo, *mesh, prompt, settings, symmetric=spec.symmetric_texture, seed=seed,
+                               occluders=occluders, edit_mask=edit).albedo
+    return albedo, refined.coverage, len(result.renders)
 
 
 def garment_albedos(textures_dir: Path | str, garments: list[Garment]) -> list[np.ndarray | None]:
