@@ -21,9 +21,10 @@ from pathlib import Path
 
 def main() -> None:
     from tailor_warp.body import build_body, write_avatar
-    from tailor_warp.garments import build_garment, write_garment_layer
+    from tailor_warp.garments import build_garment
     from tailor_warp.sim import simcheck_avatar
     from tailor_warp.sim.settle import settle
+    from tailor_warp.usd.garment import write_garment_layer
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path)

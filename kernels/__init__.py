@@ -15,7 +15,7 @@ a topology per template, a BVH per body) and call the functions every iteration:
 """
 
 from tailor_warp.kernels.blocking import Cylinders, cylinders
-from tailor_warp.kernels.collision import BodyMesh, body_mesh, closest_body_points, signed_distance
+from tailor_warp.kernels.collision import BodyMesh, body_mesh, closest_points, signed_distance
 from tailor_warp.kernels.njf import NJFOperators, PoissonSystem, njf_operators, poisson_system
 from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, surface_topology
 from tailor_warp.kernels.torch_bridge import (
@@ -31,32 +31,26 @@ from tailor_warp.kernels.torch_bridge import (
 )
 
 __all__ = [
-    # NJF: per-template Poisson system, Jacobians <-> vertices (differentiable)
-    "PoissonSystem",
-    "poisson_system",
-    "NJFOperators",
-    "njf_operators",
-    "jacobians_from_vertices",
-    "vertices_from_jacobians",
-    # surface samples (differentiable in vertex positions)
-    "sample_surface",
-    # body collision
-    "BodyMesh",
-    "body_mesh",
-    "collision_loss",
-    "signed_distance",
-    "closest_body_points",
-    # blocking cylinders
-    "Cylinders",
-    "cylinders",
-    "blocking_loss",
-    # mirror symmetry across x = 0
-    "symmetry_loss",
-    # surface regularizers
-    "SurfaceTopology",
-    "surface_topology",
     "LAPLACIAN_KINDS",
-    "laplacian_loss",
-    "normal_consistency_loss",
+    "BodyMesh",
+    "Cylinders",
+    "NJFOperators",
+    "PoissonSystem",
+    "SurfaceTopology",
     "angle_barrier_loss",
+    "blocking_loss",
+    "body_mesh",
+    "closest_points",
+    "collision_loss",
+    "cylinders",
+    "jacobians_from_vertices",
+    "laplacian_loss",
+    "njf_operators",
+    "normal_consistency_loss",
+    "poisson_system",
+    "sample_surface",
+    "signed_distance",
+    "surface_topology",
+    "symmetry_loss",
+    "vertices_from_jacobians",
 ]

@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import trimesh
 import warp as wp
 
 from tailor_warp.devices import resolve_device
@@ -47,13 +48,10 @@ class BodyMesh:
         return self.sign == "winding"
 
 
-def is_closed(faces: np.ndarray) -> bool:
+def is_closed(vertices: np.ndarray, faces: np.ndarray) -> bool:
     """True when every edge is shared by exactly two faces that traverse it in opposite directions."""
-    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
-    n = int(directed.max()) + 1
-    keys = directed[:, 0] * n + directed[:, 1]
-    reverse = directed[:, 1] * n + directed[:, 0]
-    return len(np.unique(keys)) == len(keys) and bool(np.isin(reverse, keys).all())
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    return bool(mesh.is_watertight and mesh.is_winding_consistent)
 
 
 def body_mesh(vertices: np.ndarray, faces: np.ndarray, device: str | None = None, sign: str = "auto") -> BodyMesh:
@@ -66,7 +64,7 @@ def body_mesh(vertices: np.ndarray, faces: np.ndarray, device: str | None = None
         raise InvalidParameterError(f"sign method {sign!r} is unknown: expected auto or one of {', '.join(SIGN_METHODS)}")
     v, f = checked_mesh(vertices, faces, "body")
     if sign == "auto":
-        sign = "normal" if is_closed(f) else "winding"
+        sign = "normal" if is_closed(v, f) else "winding"
     device = resolve_device(device)
     mesh = wp.Mesh(
         points=wp.array(v, dtype=wp.vec3, device=device),
@@ -79,7 +77,6 @@ def body_mesh(vertices: np.ndarray, faces: np.ndarray, device: str | None = None
 @wp.func_native("return wp::mesh_query_winding_number(id, p, accuracy);")
 def winding_number(id: wp.uint64, p: wp.vec3, accuracy: float) -> float:
     """The fast (dipole-approximated) generalized winding number of the mesh at p."""
-    ...
 
 
 @wp.func
@@ -129,7 +126,7 @@ def closest_point_kernel(
 
 
 @wp.kernel
-def penetration_loss(
+def collision_loss_kernel(
     points: wp.array(dtype=wp.vec3),
     closest: wp.array(dtype=wp.vec3),
     signs: wp.array(dtype=wp.float32),
@@ -151,8 +148,9 @@ def query_closest(points: wp.array, body: BodyMesh, bound: float = MAX_QUERY_DIS
     return closest, signs
 
 
-def closest_body_points(points: np.ndarray, body: BodyMesh) -> tuple[np.ndarray, np.ndarray]:
-    """``(closest (N, 3), signed distances (N,))`` of ``points`` (N, 3) on ``body``, float64, negative inside."""
+def closest_points(points: np.ndarray, body: BodyMesh) -> tuple[np.ndarray, np.ndarray]:
+    """``(closest (N, 3), signed distances (N,))`` of ``points`` (N, 3) on the mesh ``body`` (a body or a
+    garment), float64, negative inside."""
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or not np.isfinite(p).all():
         raise InvalidParameterError(f"points have shape {p.shape} (or are not finite): expected finite (N, 3) coordinates")
@@ -165,4 +163,4 @@ def closest_body_points(points: np.ndarray, body: BodyMesh) -> tuple[np.ndarray,
 
 def signed_distance(points: np.ndarray, body: BodyMesh) -> np.ndarray:
     """Signed distances (N,) float64 of ``points`` (N, 3) to ``body``: negative inside."""
-    return closest_body_points(points, body)[1]
+    return closest_points(points, body)[1]

@@ -19,11 +19,13 @@ cotangent is scale-free, so the term is the same in meters and in the fit's norm
 import functools
 from dataclasses import dataclass
 
+import igl
 import numpy as np
 import torch
 import warp as wp
 
 from tailor_warp.devices import resolve_device
+from tailor_warp.mesh import edge_face_pairs
 from tailor_warp.mesh_arrays import checked_mesh
 
 LAPLACIAN_KINDS = ("uniform", "cotangent")
@@ -45,24 +47,10 @@ def surface_topology(vertices: np.ndarray, faces: np.ndarray, device: str | None
     """Edges, degrees and adjacent face pairs of the mesh ``(vertices, faces)`` on ``device``."""
     v, f = checked_mesh(vertices, faces)
     device = resolve_device(device)
-    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    undirected = np.sort(directed, axis=1)
-    edges, edge_of = np.unique(undirected, axis=0, return_inverse=True)
-    edge_of = edge_of.ravel()
+    edges = igl.edges(f)
     degree = np.bincount(edges.ravel(), minlength=len(v)).astype(np.float64)
     inverse_degree = np.divide(1.0, degree, out=np.zeros_like(degree), where=degree > 0)
-    face_of = np.tile(np.arange(len(f)), 3)
-    order = np.argsort(edge_of, kind="stable")
-    sorted_edges, sorted_faces = edge_of[order], face_of[order]
-    starts = np.flatnonzero(np.r_[True, sorted_edges[1:] != sorted_edges[:-1]])
-    counts = np.diff(np.r_[starts, len(sorted_edges)])
-    pairs = [
-        (sorted_faces[s + a], sorted_faces[s + b])
-        for s, c in zip(starts[counts > 1], counts[counts > 1])
-        for a in range(c)
-        for b in range(a + 1, c)
-    ]
-    face_pairs = np.asarray(pairs, dtype=np.int32).reshape(-1, 2)
+    face_pairs = edge_face_pairs(f)
     tdev = torch.device(device)
     return SurfaceTopology(
         n_vertices=len(v),

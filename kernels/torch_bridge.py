@@ -18,7 +18,7 @@ import warp as wp
 
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.kernels.blocking import Cylinders, blocking_loss_kernel
-from tailor_warp.kernels.collision import BodyMesh, penetration_loss, query_closest
+from tailor_warp.kernels.collision import BodyMesh, collision_loss_kernel, query_closest
 from tailor_warp.kernels.njf import PoissonSystem, gradient_kernels
 from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, regularizer_kernels
 from tailor_warp.kernels.sampling import sampling_kernels
@@ -266,11 +266,11 @@ class _CollisionLoss(torch.autograd.Function):
             closest, signs = query_closest(_wp(points, wp.vec3), body, bound=max(float(eps), 0.0) + COLLISION_MARGIN)
         inputs = [points, wp.to_torch(closest), wp.to_torch(signs), float(eps), 1.0 / len(points)]
         ctx.inputs = inputs
-        return _forward_loss(penetration_loss, len(points), inputs, points.device)
+        return _forward_loss(collision_loss_kernel, len(points), inputs, points.device)
 
     @staticmethod
     def backward(ctx, grad):
-        return _adjoint_loss(penetration_loss, len(ctx.inputs[0]), ctx.inputs, grad), None, None
+        return _adjoint_loss(collision_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad), None, None
 
 
 def _warp_device(t: torch.Tensor) -> str:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import igl
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
@@ -49,7 +50,7 @@ def outer_over_inner(outer: Garment, inner: Garment, gap: float = LAYER_GAP, rea
     The inner garment's faces must face outward (ours do); its side is read from the closest
     point's pseudo-normal, which is what an open surface allows.
     """
-    from tailor_warp.kernels import body_mesh, closest_body_points
+    from tailor_warp.kernels import body_mesh, closest_points
 
     inner_mesh = body_mesh(inner.vertices, inner.faces, device=device, sign="normal")
     on_border = _border_test(inner.vertices, inner.faces)
@@ -58,7 +59,7 @@ def outer_over_inner(outer: Garment, inner: Garment, gap: float = LAYER_GAP, rea
     offset = np.zeros_like(start)
     for _ in range(rounds):
         v = start + offset
-        closest, distance = closest_body_points(v, inner_mesh)
+        closest, distance = closest_points(v, inner_mesh)
         over = (np.abs(distance) < reach) & ~on_border(closest)
         push = np.where(over, np.clip(gap - distance, 0.0, None), 0.0)
         if not push.any():
@@ -72,7 +73,7 @@ def outer_over_inner(outer: Garment, inner: Garment, gap: float = LAYER_GAP, rea
             spread = smooth @ offset
             offset = np.where((np.linalg.norm(spread, axis=1) > np.linalg.norm(offset, axis=1))[:, None], spread, offset)
     vertices = start + offset
-    closest, after = closest_body_points(vertices, inner_mesh)
+    closest, after = closest_points(vertices, inner_mesh)
     in_reach = (np.abs(after) < reach) & ~on_border(closest)
     moved = np.linalg.norm(offset, axis=1)
     report = LayeringReport(
@@ -105,10 +106,7 @@ def _border_test(vertices: np.ndarray, faces: np.ndarray):
     A point on a border edge is within half that edge of one of its ends, so "nearer than 0.55 of
     the longest border edge to a border vertex" catches the border and nothing a row inside it.
     """
-    f = np.asarray(faces, dtype=np.int64)
-    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    unique, count = np.unique(edges, axis=0, return_counts=True)
-    border = unique[count == 1]
+    border = igl.boundary_facets(np.asarray(faces, dtype=np.int64))[0]
     if len(border) == 0:
         return lambda points: np.zeros(len(points), dtype=bool)
     v = np.asarray(vertices, dtype=np.float64)
@@ -119,10 +117,7 @@ def _border_test(vertices: np.ndarray, faces: np.ndarray):
 
 def _neighbour_average(faces: np.ndarray, count: int) -> sp.csr_matrix:
     """The (V, V) operator averaging each vertex's mesh neighbours."""
-    f = np.asarray(faces, dtype=np.int64)
-    rows = np.concatenate([f[:, 0], f[:, 1], f[:, 2], f[:, 1], f[:, 2], f[:, 0]])
-    cols = np.concatenate([f[:, 1], f[:, 2], f[:, 0], f[:, 0], f[:, 1], f[:, 2]])
-    adjacency = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(count, count)).tocsr()
-    adjacency.data[:] = 1.0  # shared edges appear twice
+    adjacency = igl.adjacency_matrix(np.asarray(faces, dtype=np.int64)).astype(np.float64).tocsr()
+    adjacency.resize(count, count)  # vertices after the last one a face uses have no neighbours
     degree = np.asarray(adjacency.sum(axis=1)).ravel()
     return sp.diags(1.0 / np.maximum(degree, 1.0)) @ adjacency

@@ -273,8 +273,8 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
                   settle_report: dict | None = None, hair=None, textures=None) -> dict[str, Any]:
     """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``."""
     from tailor_warp.body import write_avatar
-    from tailor_warp.garments import write_garment_layer
     from tailor_warp.usd.drape import write_drape_layer
+    from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.usd.stage import validation_errors
 
     started = time.perf_counter()

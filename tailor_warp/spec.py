@@ -23,7 +23,8 @@ PHENOTYPES: tuple[str, ...] = (
     "cupsize", "firmness", "african", "asian", "caucasian",
 )
 
-GARMENT_CATEGORIES: tuple[str, ...] = ("upper", "lower", "full")
+UPPER, LOWER, FULL = "upper", "lower", "full"  # worn on the torso, the legs, or both
+GARMENT_CATEGORIES: tuple[str, ...] = (UPPER, LOWER, FULL)
 
 # The words later stages resolve. Patterns are what the procedural texturer draws; materials are
 # simcheck's fabric presets.

@@ -24,8 +24,9 @@ def avatar(tmp_path_factory):
     from pxr import Sdf, UsdGeom, Vt
 
     from tailor_warp.body import build_body, write_avatar
-    from tailor_warp.garments import build_garment, write_garment_layer
+    from tailor_warp.garments import build_garment
     from tailor_warp.images import write_png
+    from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.usd.stage import add_sublayer, new_layer_stage, save_stage
 
     body = build_body()

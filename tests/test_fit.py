@@ -12,14 +12,14 @@ from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.fit import FitSettings, blocking_cylinders, fit_garment, normalization, resolve_targets
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, _arc_position
 from tailor_warp.fit.report import (
-    edge_face_pairs,
     flipped_faces,
     folded_faces,
     inside_cylinders,
     mirror_error_mm,
-    triangle_min_angle_deg,
 )
+from tailor_warp.fit.verdict import min_corner_deg
 from tailor_warp.kernels import body_mesh
+from tailor_warp.mesh import edge_face_pairs
 from tailor_warp.spec import GarmentSpec
 from tailor_warp.types import Garment
 
@@ -109,14 +109,14 @@ def test_arc_position_projects_onto_the_nearer_bone():
 # --- blocking cylinders ---------------------------------------------------------------------------
 
 def test_cylinders_per_category(body):
-    names = lambda c: blocking_cylinders(body, c)[3]  # noqa: E731
+    names = lambda c: blocking_cylinders(body, c)[3]
     assert names("upper") == ["wrist_left", "wrist_right", "neck"]
     assert names("lower") == ["ankle_left", "ankle_right", "waist"]
     assert names("full") == ["wrist_left", "wrist_right", "neck", "ankle_left", "ankle_right"]
 
 
 def test_cylinders_hold_the_hand_and_not_the_forearm(body):
-    ends, dirs, radii, names = blocking_cylinders(body, "upper")
+    ends, dirs, radii, _ = blocking_cylinders(body, "upper")
     lm = body.landmarks
     axis = (lm["wrist_left"] - lm["elbow_left"]) / np.linalg.norm(lm["wrist_left"] - lm["elbow_left"])
     hand = lm["wrist_left"] + 0.06 * axis
@@ -149,7 +149,7 @@ def test_tube_measurements_are_its_geometry(body, body_bvh):
     assert got["hem_height"].item() == pytest.approx(0.6 - body.vertices[:, 1].min(), abs=1e-12)
     assert got["flare"].item() == pytest.approx(1.0)
     wider = g.vertices * np.array([1.5, 1.0, 1.0]) + np.array([0.0, 0.0, 0.014 * (1 - 1.0)])
-    perimeter = lambda p: np.linalg.norm(p - np.roll(p, -1, axis=0), axis=1).sum()  # noqa: E731
+    perimeter = lambda p: np.linalg.norm(p - np.roll(p, -1, axis=0), axis=1).sum()
     hem = g.boundaries["hem"][0]
     assert m.measure(torch.as_tensor(wider))["flare"].item() == pytest.approx(perimeter(wider[hem]) / perimeter(g.vertices[hem]))
 
@@ -176,8 +176,8 @@ def test_measure_loss_gradient_matches_finite_differences(body, body_bvh):
 
 def test_triangle_quality_figures():
     v = np.array([[0.0, 0, 0], [1, 0, 0], [0.5, np.sqrt(3) / 2, 0], [0, 1, 0]])
-    assert triangle_min_angle_deg(v, np.array([[0, 1, 2]])) == pytest.approx(60.0)
-    assert triangle_min_angle_deg(v, np.array([[0, 1, 3]])) == pytest.approx(45.0)
+    assert min_corner_deg(v, np.array([[0, 1, 2]])) == pytest.approx(60.0)
+    assert min_corner_deg(v, np.array([[0, 1, 3]])) == pytest.approx(45.0)
     # two faces sharing edge 0-1 of a flat strip; pushing vertex 2 across the edge folds face 0
     # over face 1 (both then count as folded); a template that came folded is not the fit's doing
     v = np.array([[0.0, 0, 0], [1, 0, 0], [0.5, 1, 0], [0.5, -1, 0]])
@@ -188,6 +188,9 @@ def test_triangle_quality_figures():
     assert folded_faces(folded, faces).tolist() == [True, True]
     assert flipped_faces(v, folded, faces) == 2 and flipped_faces(folded, v, faces) == 0
     assert edge_face_pairs(faces).tolist() == [[0, 1]]
+    # three faces on one edge (a non-manifold seam): every pair of them meets there
+    fan = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    assert sorted(map(sorted, edge_face_pairs(fan).tolist())) == [[0, 1], [0, 2], [1, 2]]
 
 
 def test_mirror_error_is_zero_for_mirrored_points_and_the_offset_otherwise():

@@ -43,7 +43,7 @@ def test_ism_gradient_vanishes_when_the_guided_field_is_the_unconditional_one_on
     # target and the prediction agree and ISM pushes nowhere.
     eps = torch.randn(2, 3, dtype=torch.float64)
     x0 = torch.randn(2, 3, dtype=torch.float64)
-    field = lambda x, s: (eps - x) / (1 - s) if s < 1 else eps - x0  # noqa: E731
+    field = lambda x, s: (eps - x) / (1 - s) if s < 1 else eps - x0
     # along x_sigma = (1-sigma) x0 + sigma eps, (eps - x)/(1 - sigma) = eps - x0
     got = ism_gradient(x0, 0.2, 0.6, field, field, inversion_steps=3)
     assert got.abs().max() < 1e-12
@@ -58,7 +58,7 @@ def test_surrogate_loss_gradient_is_the_ism_gradient():
 
 def test_bad_sigmas_raise():
     from tailor_warp.errors import InvalidParameterError
-    f = lambda x, s: x  # noqa: E731
+    f = lambda x, s: x
     with pytest.raises(InvalidParameterError, match="expected 0 <= s <= t <= 1"):
         ism_gradient(torch.zeros(1), 0.8, 0.5, f, f)
 
@@ -78,7 +78,7 @@ def _sphere(subdivisions: int = 2) -> tuple[torch.Tensor, torch.Tensor]:
 
 def test_normal_render_values_against_analytic_sphere():
     v, f = _sphere(4)
-    image, mask = render_normals(v, f, orbit_camera(0.0, 0.0), 32)
+    image, mask = render_normals(v, f, orbit_camera(0.0, 0.0, 32))
     # An orthographic view of a sphere of radius 0.8 covers pi 0.8^2 / 2.2^2 of the image, and the
     # camera-space normal at pixel (x, y) is (x, y, sqrt(r^2 - x^2 - y^2)) / r.
     assert mask.float().mean().item() == pytest.approx(np.pi * 0.64 / 4.84, abs=0.02)
@@ -93,12 +93,12 @@ def test_normal_render_values_against_analytic_sphere():
 def test_normal_render_gradient_matches_finite_differences():
     v, f = _sphere(2)
     v = v + 0.05 * torch.randn_like(v, generator=torch.Generator().manual_seed(0))
-    camera = orbit_camera(40.0, 20.0)
+    camera = orbit_camera(40.0, 20.0, 24)
     weights = torch.randn(3, 24, 24, dtype=torch.float64, generator=torch.Generator().manual_seed(1))
-    loss = lambda p: (render_normals(p, f, camera, 24)[0] * weights).sum()  # noqa: E731
+    loss = lambda p: (render_normals(p, f, camera)[0] * weights).sum()
     p = v.clone().requires_grad_(True)
     loss(p).backward()
-    seen = np.unique(visible_faces(v.numpy(), f.numpy(), camera, 24))
+    seen = np.unique(visible_faces(v.numpy(), f.numpy(), camera))
     vertices = np.unique(f.numpy()[seen[seen >= 0]])[:6]
     eps = 1e-6
     for i in vertices:

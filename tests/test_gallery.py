@@ -33,8 +33,9 @@ AVATARS = {  # name -> prompt, garments, failed checks
 def batch(tmp_path_factory) -> Path:
     """Three avatar folders as a batch leaves them: USD, a contact sheet, report.json, a manifest."""
     from tailor_warp.body import build_body, write_avatar
-    from tailor_warp.garments import build_garment, write_garment_layer
+    from tailor_warp.garments import build_garment
     from tailor_warp.preview import avatar_meshes, render_previews
+    from tailor_warp.usd.garment import write_garment_layer
 
     body = build_body()
     garments = {t: build_garment(t, body, edge_length=0.05) for t in ("tshirt", "trousers")}

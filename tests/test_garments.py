@@ -13,11 +13,12 @@ import json
 import subprocess
 import sys
 
+import igl
 import numpy as np
 import pytest
 
 from tailor_warp.errors import InvalidParameterError
-from tailor_warp.garments.mesher import triangle_angles, triangulate_outline
+from tailor_warp.garments.mesher import triangulate_outline
 from tailor_warp.spec import BodySpec
 
 TARGET = 0.01
@@ -84,7 +85,7 @@ def test_mesher_fills_the_outline_with_well_shaped_triangles(shape):
     signed = 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
     assert (signed > 0).all()
     assert signed.sum() == pytest.approx(_shoelace(outline), rel=1e-9)  # covered exactly once
-    assert triangle_angles(points, faces).min() >= 25.0
+    assert np.degrees(igl.internal_angles(points, faces)).min() >= 25.0
     edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     lengths = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
     assert np.mean(np.abs(lengths / h - 1) <= 0.35) >= 0.95
@@ -125,7 +126,7 @@ def check_garment(garment, body, template: str) -> None:
     assert on_loops == open_edges
     assert set(garment.boundaries) == LABELS[template]
     # triangle quality at the target edge length
-    assert triangle_angles(v, f).min() >= 20.0
+    assert np.degrees(igl.internal_angles(v, f)).min() >= 20.0
     lengths = np.linalg.norm(v[undirected[:, 0]] - v[undirected[:, 1]], axis=1)
     assert np.mean(np.abs(lengths / TARGET - 1) <= 0.35) >= 0.95
     # UV islands: inside the unit square, not flipped, bounding boxes apart
@@ -206,8 +207,6 @@ def test_bad_design_parameters_and_names_are_rejected(bodies):
 # ----------------------------------------------------------------------------- posing, retargeting
 
 def _surface_distance(points, vertices, faces) -> np.ndarray:
-    import igl
-
     d2, _, _ = igl.point_mesh_squared_distance(np.asarray(points, dtype=np.float64), np.asarray(vertices, dtype=np.float64), faces)
     return np.sqrt(d2)
 
@@ -254,7 +253,7 @@ def test_garment_layer_validates_and_reads_back(built, bodies, tmp_path):
     from pxr import Sdf
 
     from tailor_warp.body import write_avatar
-    from tailor_warp.garments import read_garments, write_garment_layer
+    from tailor_warp.usd.garment import read_garments, write_garment_layer
     from tailor_warp.usd import validation_errors
 
     avatar = write_avatar(tmp_path, bodies["average"])
@@ -281,7 +280,7 @@ def test_garment_layer_validates_and_reads_back(built, bodies, tmp_path):
 
 
 def _tailor(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], capture_output=True, text=True, timeout=600)
+    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], capture_output=True, text=True, timeout=600, check=False)
 
 
 def test_cli_lists_and_builds_templates(bodies, tmp_path):

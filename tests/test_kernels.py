@@ -13,10 +13,10 @@ import igl
 import numpy as np
 import pytest
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 import torch
 import trimesh
 import warp as wp
+from scipy.sparse import csgraph
 
 from tailor_warp import kernels as K
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
@@ -231,7 +231,7 @@ def test_signed_distance_matches_igl_on_a_closed_body(sign, device):
     v, f = sphere(3)
     body = K.body_mesh(v, f, device, sign=sign)
     p = points_around(1.0, 0.5, 2000, 0)
-    closest, d = K.closest_body_points(p, body)
+    closest, d = K.closest_points(p, body)
     ref = igl.signed_distance(p, v, f.astype(np.int64), igl.SIGNED_DISTANCE_TYPE_WINDING_NUMBER)[0]
     np.testing.assert_array_equal(np.sign(d), np.sign(ref))
     np.testing.assert_allclose(d, ref, atol=1e-5)
@@ -284,7 +284,7 @@ def test_collision_alone_pushes_a_sphere_out_of_the_body():
     faces = torch.as_tensor(f)
     verts = torch.tensor(v, dtype=torch.float32, requires_grad=True)
     optimizer = torch.optim.Adam([verts], lr=0.01)
-    inside = lambda: (K.signed_distance(K.sample_surface(verts.detach(), faces, 5000, 999)[0].numpy(), body) < 0).mean()  # noqa: E731
+    inside = lambda: (K.signed_distance(K.sample_surface(verts.detach(), faces, 5000, 999)[0].numpy(), body) < 0).mean()
     assert inside() > 0.1
     for step in range(300):
         points = K.sample_surface(verts, faces, 2000, step)[0]
@@ -438,7 +438,7 @@ def test_regularizer_gradients_match_finite_differences(seed):
     topology = K.surface_topology(v, f, "cpu")
     x = torch.as_tensor(v).requires_grad_()
     for kind in K.LAPLACIAN_KINDS:
-        assert torch.autograd.gradcheck(lambda y: K.laplacian_loss(y, topology, kind), (x,))
+        assert torch.autograd.gradcheck(lambda y, kind=kind: K.laplacian_loss(y, topology, kind), (x,))
     assert torch.autograd.gradcheck(lambda y: K.normal_consistency_loss(y, topology), (x,))
     assert torch.autograd.gradcheck(lambda y: K.angle_barrier_loss(y, topology, 50.0), (x,))
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 
+import igl
 import numpy as np
 import pytest
 import warp as wp
@@ -20,7 +21,7 @@ from tailor_warp.errors import InvalidParameterError
 from tailor_warp.sim import FABRICS, READY, DrapeSettings, fabric_named, simcheck
 from tailor_warp.sim.drape import Cloth, drape
 from tailor_warp.sim.fabrics import POISSON_RATIO, newton_cloth_params
-from tailor_warp.sim.intersections import edge_crossings, layer_crossings, unique_edges
+from tailor_warp.sim.intersections import edge_crossings, layer_crossings
 from tailor_warp.sim.metrics import triangle_strain
 from tailor_warp.types import Body, Garment, Skeleton
 
@@ -119,7 +120,7 @@ def test_edge_crossings_match_brute_force():
     band = v[:, 1] < 0.22
     v[band, 0] *= -0.3  # pulls one side of the lower band through the other
     v += rng.normal(scale=2e-3, size=v.shape)  # off the degenerate edge-on-edge configurations
-    e = unique_edges(f)
+    e = igl.edges(f)
     got = edge_crossings(v, e, v, f, same_mesh=True)
     assert np.array_equal(got, _brute_force_crossings(v, e, v, f, True))
 
@@ -131,7 +132,7 @@ def test_layer_crossings_count_edges_through_any_other_garment():
     # two other "garments": a wider and a narrower tube, tilted so the first crosses each of them
     tilt = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.5), -np.sin(0.5)], [0.0, np.sin(0.5), np.cos(0.5)]])
     others = [(v @ tilt.T + [0.0, 0.05, 0.0], f) for v, f in (capsule_surface(r, 0.0, 0.4, 0.06, bottom=0.1) for r in (0.12, 0.08))]
-    e = unique_edges(tube_f)
+    e = igl.edges(tube_f)
     per_mesh = sum(_brute_force_crossings(tube, e, v, f, False) for v, f in others)
     expected = int(np.count_nonzero(per_mesh))
     assert expected > 5 and layer_crossings(tube, tube_f, others) == expected

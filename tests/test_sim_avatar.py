@@ -65,7 +65,7 @@ def test_relaxed_template_is_ready_at_full_resolution(template):
 @pytest.fixture(scope="module")
 def avatar(outfits, tmp_path_factory):
     from tailor_warp.body import write_avatar
-    from tailor_warp.garments import write_garment_layer
+    from tailor_warp.usd.garment import write_garment_layer
 
     body, garment = outfits["tshirt"]
     path = write_avatar(tmp_path_factory.mktemp("avatar"), body)
@@ -118,7 +118,7 @@ def test_cli_exit_codes(avatar, tmp_path, capsys):
 def test_not_ready_exit_code_three(outfits, tmp_path, capsys):
     from tailor_warp.body import write_avatar
     from tailor_warp.cli import main
-    from tailor_warp.garments import write_garment_layer
+    from tailor_warp.usd.garment import write_garment_layer
 
     body, garment = outfits["tanktop"]
     path = write_avatar(tmp_path, body)

@@ -9,6 +9,7 @@ each test breaks one thing.
 
 from __future__ import annotations
 
+import igl
 import numpy as np
 import pytest
 
@@ -16,7 +17,6 @@ from tailor_warp.bench.sim import capsule_surface
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.sim import DEFAULT_THRESHOLDS, DrapeSettings
 from tailor_warp.sim.drape import grain_frames
-from tailor_warp.sim.intersections import unique_edges
 from tailor_warp.sim.mesh_checks import mesh_checks
 from tailor_warp.sim.metrics import DrapeTiming, drape_checks
 
@@ -155,7 +155,7 @@ def test_a_sheet_through_the_body_with_every_vertex_outside():
     assert checks["penetration_depth"].value == 0.0  # what a vertex-only test sees
     # cloth edges through the body: only the diagonal passes through; body edges through the
     # sheet: every body edge with ends on both sides of y = 1 (all lie within the sheet)
-    e = unique_edges(BODY_F)
+    e = igl.edges(BODY_F)
     through_sheet = int(np.count_nonzero((BODY_V[e[:, 0], 1] - 1.0) * (BODY_V[e[:, 1], 1] - 1.0) < 0))
     assert checks["body_crossings"].value == 1 + through_sheet and not checks["body_crossings"].passed
     # samples more than 2 mm inside: the share of the sheet within r - 2 mm of the axis

@@ -221,7 +221,7 @@ def test_symmetric_prints_mirror_under_x_to_minus_x(outfit):
 def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
     from tailor_warp.body import write_avatar
     from tailor_warp.cli import main
-    from tailor_warp.garments import write_garment_layer
+    from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.usd.stage import validation_errors
 
     body, garment = outfit

@@ -22,6 +22,7 @@ built-in garment, the t-shirt and the trousers, on the default Anny body, with i
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import resource
 from dataclasses import replace
@@ -75,7 +76,7 @@ def capsule_surface(radius: float, y0: float, y1: float, spacing: float, bottom:
         a = np.pi * (k % 2) / n
         starts.append((len(vertices), n, a))
         vertices += [[r * np.cos(a + 2 * np.pi * i / n), y, r * np.sin(a + 2 * np.pi * i / n)] for i in range(n)]
-    for (o0, n0, a0), (o1, n1, a1) in zip(starts[:-1], starts[1:]):
+    for (o0, n0, a0), (o1, n1, a1) in itertools.pairwise(starts):
         faces += _ring_strip(n0, a0, n1, a1, o0, o1)
     o, n, _ = starts[-1]
     vertices.append([0.0, y1, 0.0])
@@ -93,7 +94,7 @@ def _body() -> tuple[np.ndarray, np.ndarray, str]:
 
         body = build_body()
         return body.vertices, body.faces, f"anny ({len(body.vertices)} vertices)"
-    except Exception as exc:  # no Anny assets on this machine: fall back, and say so in the row
+    except Exception as exc:  # noqa: BLE001 (no Anny assets on this machine: fall back, and say so in the row)
         v, f = capsule_surface(0.15, 0.3, 1.45, 0.0095)
         return v, f, f"synthetic capsule ({len(v)} vertices; Anny unavailable: {type(exc).__name__})"
 

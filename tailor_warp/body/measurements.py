@@ -27,14 +27,14 @@ class MeshEdges:
     """Unique edges of a triangle mesh and, per face, the index of each of its three edges."""
 
     edges: np.ndarray  # (E, 2)
-    face_edges: np.ndarray  # (F, 3): edge of (v0 v1), (v1 v2), (v2 v0)
+    face_edges: np.ndarray  # (F, 3): edge opposite corner 0, 1 and 2 (libigl's order)
 
     @classmethod
     def of(cls, faces: np.ndarray) -> MeshEdges:
-        pairs = np.sort(np.stack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=1), axis=2).reshape(-1, 2)
-        stride = np.int64(pairs.max()) + 1  # one integer key per edge: a 1-D unique is much faster
-        keys, inverse = np.unique(pairs[:, 0].astype(np.int64) * stride + pairs[:, 1], return_inverse=True)
-        return cls(edges=np.stack([keys // stride, keys % stride], axis=1), face_edges=inverse.reshape(-1, 3))
+        import igl
+
+        _, edges, edge_of, _, _ = igl.unique_edge_map(np.asarray(faces, dtype=np.int64))
+        return cls(edges=edges, face_edges=edge_of.reshape(3, -1).T)
 
 
 @dataclass(frozen=True)

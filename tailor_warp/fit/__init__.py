@@ -19,12 +19,12 @@ from tailor_warp.fit.settings import FitSettings
 from tailor_warp.fit.targets import Target, resolve_targets
 
 __all__ = [
+    "FitReport",
+    "FitSettings",
+    "Target",
+    "TargetResult",
+    "blocking_cylinders",
     "fit_garment",
     "normalization",
-    "FitSettings",
-    "FitReport",
-    "TargetResult",
-    "Target",
     "resolve_targets",
-    "blocking_cylinders",
 ]

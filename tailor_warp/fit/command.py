@@ -53,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     from tailor_warp.devices import resolve_device
     from tailor_warp.errors import InvalidParameterError
     from tailor_warp.fit import FitSettings, fit_garment
-    from tailor_warp.garments import build_garment, find_template, write_garment_layer
+    from tailor_warp.garments import build_garment, find_template
+    from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.report_file import update_report
 
     info = find_template(args.template, args.library)  # an unknown name fails before anything is read

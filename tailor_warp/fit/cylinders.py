@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from tailor_warp.spec import FULL, LOWER, UPPER
 from tailor_warp.types import Body
 
 WRIST_RADIUS = 0.06
@@ -36,7 +37,7 @@ def blocking_cylinders(body: Body, category: str) -> tuple[np.ndarray, np.ndarra
     """``(ends (K, 3), directions (K, 3), radii (K,), names)`` in meters for a garment of ``category``."""
     lm = body.landmarks
     rows: list[tuple[str, np.ndarray, np.ndarray, float]] = []
-    if category in ("upper", "full"):
+    if category in (UPPER, FULL):
         for side in ("left", "right"):
             axis = lm[f"wrist_{side}"] - lm[f"elbow_{side}"]
             axis = axis / np.linalg.norm(axis)
@@ -44,10 +45,10 @@ def blocking_cylinders(body: Body, category: str) -> tuple[np.ndarray, np.ndarra
         neck_top = lm["neck_base"] + 0.5 * (lm["nose"] - lm["neck_base"])[1] * UP
         axis = lm["crown"] - neck_top
         rows.append(("neck", neck_top, axis / np.linalg.norm(axis), HEAD_RADIUS))
-    if category in ("lower", "full"):
+    if category in (LOWER, FULL):
         for side in ("left", "right"):
             rows.append((f"ankle_{side}", lm[f"ankle_{side}"], -UP, ANKLE_RADIUS))
-    if category == "lower":
+    if category == LOWER:
         radius = WAIST_RADIUS_FACTOR * body.measurements["waist_circumference"] / (2 * math.pi)
         rows.append(("waist", lm["waist"] + WAIST_OFFSET * UP, UP, radius))
     names = [r[0] for r in rows]

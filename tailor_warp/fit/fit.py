@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from tailor_warp.devices import resolve_device
-from tailor_warp.errors import CheckFailedError, InvalidMeshError, InvalidParameterError
+from tailor_warp.errors import CheckFailedError, InvalidMeshError, InvalidParameterError, unknown_name_error
 from tailor_warp.fit.cylinders import blocking_cylinders
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance
 from tailor_warp.fit.report import (
@@ -38,11 +38,10 @@ from tailor_warp.fit.report import (
     folded_faces,
     inside_cylinders,
     mirror_error_mm,
-    triangle_min_angle_deg,
 )
 from tailor_warp.fit.settings import MEASURE_WEIGHT, FitSettings
 from tailor_warp.fit.targets import resolve_targets
-from tailor_warp.fit.verdict import PENETRATION_DEPTH, body_signed_distance, fit_checks, target_measure
+from tailor_warp.fit.verdict import PENETRATION_DEPTH, body_signed_distance, fit_checks, min_corner_deg, target_measure
 from tailor_warp.kernels import (
     angle_barrier_loss,
     blocking_loss,
@@ -58,7 +57,8 @@ from tailor_warp.kernels import (
     symmetry_loss,
     vertices_from_jacobians,
 )
-from tailor_warp.spec import GarmentSpec
+from tailor_warp.progress import progress_bar
+from tailor_warp.spec import GARMENT_CATEGORIES, GarmentSpec
 from tailor_warp.types import Body, Garment
 
 log = logging.getLogger(__name__)
@@ -97,8 +97,8 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
         raise InvalidParameterError(f"fit samples {settings.samples} is not positive: expected at least 1")
     if settings.symmetry not in ("vertices", "samples"):
         raise InvalidParameterError(f"symmetry points {settings.symmetry!r} are unknown: expected 'vertices' or 'samples'")
-    if garment.category not in ("upper", "lower", "full"):
-        raise InvalidParameterError(f"garment category {garment.category!r} is unknown: expected upper, lower or full")
+    if garment.category not in GARMENT_CATEGORIES:
+        raise unknown_name_error("garment category", garment.category, GARMENT_CATEGORIES)
     if not np.isfinite(garment.vertices).all():
         raise InvalidMeshError(f"garment {garment.name!r} has NaN or infinite vertices: expected finite coordinates")
     device = resolve_device(settings.device)
@@ -144,7 +144,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
 
     terms: dict[str, torch.Tensor] = {}
     cpu_threads = 1 if device == "cpu" else None
-    with _progress(progress, settings.iterations, garment.name) as advance, _torch_threads(cpu_threads):
+    with progress_bar(f"fitting {garment.name}", settings.iterations, progress) as advance, _torch_threads(cpu_threads):
         for it in range(settings.iterations):
             v = vertices_from_jacobians(system, jacobians) + translation
             points, _, _ = sample_surface(v, faces, settings.samples, seed=settings.seed * 1_000_003 + it)
@@ -204,8 +204,8 @@ def _report(garment: Garment, fitted: Garment, body: Body, blockers, targets, sy
         blocked_share=float(inside_cylinders(samples_after, *blockers).mean()),
         blocked_share_before=float(inside_cylinders(samples_before, *blockers).mean()),
         symmetry_error_mm=mirror_error_mm(samples_after) if symmetric else None,
-        min_angle_before_deg=triangle_min_angle_deg(garment.vertices, garment.faces),
-        min_angle_after_deg=triangle_min_angle_deg(fitted.vertices, fitted.faces),
+        min_angle_before_deg=min_corner_deg(garment.vertices, garment.faces),
+        min_angle_after_deg=min_corner_deg(fitted.vertices, fitted.faces),
         flipped_faces=flipped,
         folded_faces_before=int(folded_faces(garment.vertices, garment.faces).sum()),
         folded_faces_after=int(folded_faces(fitted.vertices, fitted.faces).sum()),
@@ -229,8 +229,7 @@ def _torch_threads(count: int | None) -> Iterator[None]:
 
     On the CPU the fit's tensors are small and Warp runs one thread; torch's extra threads only
     spin against other work, so on a loaded machine (batch workers) they made a t-shirt's
-    iterations 2.1x slower (150 iterations: 23.9 s at 2 threads, 11.2 s at 1, both cores busy
-    with other processes; the same on an idle machine).
+    iterations about twice as slow (figures in ``benchmarks/README.md``).
     """
     if count is None:
         yield
@@ -241,24 +240,3 @@ def _torch_threads(count: int | None) -> Iterator[None]:
         yield
     finally:
         torch.set_num_threads(before)
-
-
-class _progress:
-    """A rich progress bar over the iterations when asked for (a no-op otherwise)."""
-
-    def __init__(self, enabled: bool, total: int, name: str) -> None:
-        self.enabled, self.total, self.name = enabled, total, name
-
-    def __enter__(self):
-        if not self.enabled:
-            return lambda: None
-        from rich.progress import Progress
-
-        self.bar = Progress(transient=True)
-        self.bar.__enter__()
-        task = self.bar.add_task(f"fitting {self.name}", total=self.total)
-        return lambda: self.bar.advance(task)
-
-    def __exit__(self, *exc) -> None:
-        if self.enabled:
-            self.bar.__exit__(*exc)

@@ -20,6 +20,7 @@ SD3 pipeline does.
 from __future__ import annotations
 
 import importlib
+import itertools
 import json
 import math
 import sys
@@ -50,7 +51,7 @@ def ism_gradient(x0: torch.Tensor, sigma_s: float, sigma_t: float, unconditional
     with torch.no_grad():
         x = x0
         sigmas = np.linspace(0.0, sigma_s, max(int(inversion_steps), 1) + 1) if sigma_s > 0 else [0.0]
-        for a, b in zip(sigmas[:-1], sigmas[1:]):
+        for a, b in itertools.pairwise(sigmas):
             x = x + (b - a) * unconditional(x, float(a))
         target = unconditional(x, float(sigma_s))
         x_t = x + (sigma_t - sigma_s) * target
@@ -174,8 +175,8 @@ class ISMGuidance:
         ``vertices`` are in the normalized [-1, 1] frame; views are drawn at random each call.
         """
         s = self.settings
-        cameras = random_cameras(s.views, self.rng, s.elevation_deg, s.half_extent)
-        images = torch.stack([render_normals(vertices, faces, c, s.resolution)[0] for c in cameras])
+        cameras = random_cameras(s.views, self.rng, s.resolution, s.elevation_deg, s.half_extent)
+        images = torch.stack([render_normals(vertices, faces, c)[0] for c in cameras])
         latents = self.encode(images)
         low, high = timestep_range(iteration, iterations, s)
         t = float(self.rng.uniform(low, high))

@@ -1,7 +1,7 @@
 """A differentiable normal-map renderer: orthographic cameras on a sphere around the garment.
 
 Two orthogonal steps, as nvdiffrast splits them: *visibility* (which face each pixel sees) by
-ray casting against a Warp BVH, which has no gradient; then *shading* in torch, which does. For the
+the one Warp ray caster (:mod:`tailor_warp.raycast`, the previews' camera), which has no gradient; then *shading* in torch, which does. For the
 face a pixel sees we recompute the ray/triangle barycentrics (Moller-Trumbore) and the area-weighted
 vertex normals from the vertex positions, so the interpolated normal is differentiable with respect
 to every vertex of that face and its neighbours. Silhouettes carry no gradient (there is no
@@ -15,75 +15,43 @@ camera), the range a Stable Diffusion VAE encodes; pixels that see nothing take 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import torch
-import warp as wp
+
+from tailor_warp.preview import Camera
+from tailor_warp.raycast import RayCaster
+
+PLANE_DISTANCE = 4.0  # the image plane sits this far from the center, outside the [-1, 1] cube
 
 
-@dataclass(frozen=True)
-class Camera:
-    """An orthographic camera looking at ``center`` from direction ``eye`` (unit, target -> camera).
-
-    The image spans ``[-half_extent, half_extent]`` in both axes; ``right``/``up`` complete the frame.
-    """
-
-    center: np.ndarray  # (3,)
-    eye: np.ndarray  # (3,)
-    right: np.ndarray  # (3,)
-    up: np.ndarray  # (3,)
-    half_extent: float
-
-
-def orbit_camera(azimuth_deg: float, elevation_deg: float, half_extent: float = 1.1,
+def orbit_camera(azimuth_deg: float, elevation_deg: float, resolution: int, half_extent: float = 1.1,
                  center: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Camera:
-    """A camera on the sphere around ``center``; azimuth 0 looks at the front (+Z), Y is up."""
+    """A ``resolution`` x ``resolution`` orthographic camera on the sphere around ``center``, its
+    image spanning ``[-half_extent, half_extent]``; azimuth 0 looks at the front (+Z), Y is up."""
     az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
     eye = np.array([math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el)])
     right = np.cross(np.array([0.0, 1.0, 0.0]), eye)
     right /= np.linalg.norm(right)  # elevations stay inside (-90, 90), so this never degenerates
     up = np.cross(eye, right)
-    return Camera(np.asarray(center, dtype=np.float64), eye, right, up, float(half_extent))
+    return Camera(center=np.asarray(center, dtype=np.float64) + PLANE_DISTANCE * eye, direction=-eye, right=right, up=up,
+                  pixel_size=2.0 * half_extent / resolution, width=int(resolution), height=int(resolution),
+                  max_distance=100.0)
 
 
-def random_cameras(count: int, rng: np.random.Generator, elevation_deg: tuple[float, float] = (-10.0, 30.0),
+def random_cameras(count: int, rng: np.random.Generator, resolution: int, elevation_deg: tuple[float, float] = (-10.0, 30.0),
                    half_extent: float = 1.1) -> list[Camera]:
     """``count`` cameras at uniformly random azimuths and elevations in ``elevation_deg``."""
-    return [orbit_camera(rng.uniform(0.0, 360.0), rng.uniform(*elevation_deg), half_extent) for _ in range(count)]
+    return [orbit_camera(rng.uniform(0.0, 360.0), rng.uniform(*elevation_deg), resolution, half_extent) for _ in range(count)]
 
 
-def pixel_rays(camera: Camera, resolution: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(origins (H*W, 3), direction (3,))`` of the pixel rays, row-major from the top-left pixel.
-
-    Origins sit on a plane outside the [-1, 1] cube (distance 4 from the center along ``eye``).
-    """
-    s = (np.arange(resolution) + 0.5) / resolution * 2.0 - 1.0
-    x, y = np.meshgrid(s, -s)  # image rows go down, the camera's up goes up
-    plane = (x.reshape(-1, 1) * camera.right + y.reshape(-1, 1) * camera.up) * camera.half_extent
-    origins = camera.center + 4.0 * camera.eye + plane
-    return origins, -camera.eye
-
-
-@wp.kernel
-def _first_hit(mesh: wp.uint64, origins: wp.array(dtype=wp.vec3), direction: wp.vec3, max_t: float,
-               face: wp.array(dtype=wp.int32)):
-    i = wp.tid()
-    hit = wp.mesh_query_ray(mesh, origins[i], direction, max_t)
-    face[i] = wp.where(hit.result, hit.face, -1)
-
-
-def visible_faces(vertices: np.ndarray, faces: np.ndarray, camera: Camera, resolution: int) -> np.ndarray:
-    """The face each pixel sees, ``(H*W,)`` int, -1 where the ray misses the mesh."""
-    points = wp.array(np.asarray(vertices, dtype=np.float32), dtype=wp.vec3, device="cpu")
-    indices = wp.array(np.asarray(faces, dtype=np.int32).reshape(-1), dtype=wp.int32, device="cpu")
-    mesh = wp.Mesh(points=points, indices=indices)
-    origins, direction = pixel_rays(camera, resolution)
-    hit = wp.empty(len(origins), dtype=wp.int32, device="cpu")
-    wp.launch(_first_hit, dim=len(origins), device="cpu",
-              inputs=[mesh.id, wp.array(origins.astype(np.float32), dtype=wp.vec3, device="cpu"),
-                      wp.vec3(*direction.astype(np.float32)), 100.0, hit])
-    return hit.numpy()
+def visible_faces(vertices: np.ndarray, faces: np.ndarray, camera: Camera, device: str | None = None) -> np.ndarray:
+    """The face each pixel sees, ``(H*W,)`` int, -1 where the ray misses the mesh; cast on ``device``."""
+    hits = RayCaster(vertices, faces, device).cast_camera(
+        camera.center, camera.direction, camera.right, camera.up, camera.pixel_size, camera.width, camera.height,
+        perspective=False, max_distance=camera.max_distance,
+    )
+    return hits.face
 
 
 def vertex_normals(vertices: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
@@ -94,15 +62,19 @@ def vertex_normals(vertices: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
     return n / n.norm(dim=1, keepdim=True).clamp_min(1e-12)
 
 
-def render_normals(vertices: torch.Tensor, faces: torch.Tensor, camera: Camera, resolution: int,
+def render_normals(vertices: torch.Tensor, faces: torch.Tensor, camera: Camera,
                    background: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:
-    """``(image (3, H, W), mask (H, W) bool)``: camera-space normals in [-1, 1] seen by ``camera``."""
-    face_id = torch.from_numpy(visible_faces(vertices.detach().cpu().numpy(), faces.cpu().numpy(), camera, resolution))
-    face_id = face_id.to(vertices.device)
+    """``(image (3, H, W), mask (H, W) bool)``: camera-space normals in [-1, 1] seen by ``camera``.
+
+    The visibility rays are cast on the device the vertices live on.
+    """
+    device = str(vertices.device)
+    faces_np = faces.cpu().numpy()
+    face_id = torch.from_numpy(visible_faces(vertices.detach().cpu().numpy(), faces_np, camera, device)).to(vertices.device)
     hit = face_id >= 0
-    origins, direction = pixel_rays(camera, resolution)
+    origins = camera.pixel_origins().reshape(-1, 3)
     o = torch.as_tensor(origins, dtype=vertices.dtype, device=vertices.device)[hit]
-    d = torch.as_tensor(direction, dtype=vertices.dtype, device=vertices.device)
+    d = torch.as_tensor(camera.direction, dtype=vertices.dtype, device=vertices.device)
     tri = faces[face_id[hit]]
     p0, p1, p2 = vertices[tri[:, 0]], vertices[tri[:, 1]], vertices[tri[:, 2]]
     # Moller-Trumbore barycentrics of the ray's hit point: differentiable in the three corners.
@@ -116,8 +88,9 @@ def render_normals(vertices: torch.Tensor, faces: torch.Tensor, camera: Camera, 
     n = (1 - u - v)[:, None] * n_v[tri[:, 0]] + u[:, None] * n_v[tri[:, 1]] + v[:, None] * n_v[tri[:, 2]]
     n = n / n.norm(dim=1, keepdim=True).clamp_min(1e-12)
     n = torch.where(((n * d).sum(1) > 0)[:, None], -n, n)  # two-sided: always face the camera
-    frame = torch.as_tensor(np.stack([camera.right, camera.up, camera.eye]), dtype=vertices.dtype, device=vertices.device)
+    frame = torch.as_tensor(np.stack([camera.right, camera.up, -camera.direction]), dtype=vertices.dtype, device=vertices.device)
     shaded = n @ frame.T  # camera-space components
-    image = torch.full((resolution * resolution, 3), background, dtype=vertices.dtype, device=vertices.device)
+    h, w = camera.height, camera.width
+    image = torch.full((h * w, 3), background, dtype=vertices.dtype, device=vertices.device)
     image = image.index_put((hit.nonzero()[:, 0],), shaded)
-    return image.T.reshape(3, resolution, resolution), hit.reshape(resolution, resolution)
+    return image.T.reshape(3, h, w), hit.reshape(h, w)

@@ -14,10 +14,13 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+import igl
 import numpy as np
+import trimesh
 from scipy.spatial import cKDTree
 
 from tailor_warp.fit.verdict import Check
+from tailor_warp.mesh import edge_face_pairs
 
 
 @dataclass
@@ -76,37 +79,9 @@ class FitReport:
         return {**dataclasses.asdict(self), "passed": self.passed, "failures": self.failures()}
 
 
-def triangle_min_angle_deg(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """The smallest corner angle of the mesh, in degrees."""
-    p = vertices[faces]
-    angles = []
-    for k in range(3):
-        a = p[:, (k + 1) % 3] - p[:, k]
-        b = p[:, (k + 2) % 3] - p[:, k]
-        cos = (a * b).sum(1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
-        angles.append(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
-    return float(np.min(angles))
-
-
-def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    p = vertices[faces]
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
-
-
-def edge_face_pairs(faces: np.ndarray) -> np.ndarray:
-    """(P, 2): pairs of faces sharing an edge (every pair at a non-manifold edge)."""
-    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    face = np.repeat(np.arange(len(faces)), 3)
-    order = np.lexsort((edges[:, 1], edges[:, 0]))
-    edges, face = edges[order], face[order]
-    same = (edges[1:] == edges[:-1]).all(1)
-    return np.stack([face[:-1][same], face[1:][same]], axis=1)
-
-
 def folded_faces(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Boolean (F,): the face's normal opposes an edge neighbour's (the surface folds over there)."""
-    n = face_normals(vertices, faces)
+    n = igl.per_face_normals(np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64), np.zeros(3))
     pairs = edge_face_pairs(faces)
     opposed = pairs[(n[pairs[:, 0]] * n[pairs[:, 1]]).sum(1) < 0]
     folded = np.zeros(len(faces), dtype=bool)
@@ -142,11 +117,6 @@ def mirror_error_mm(points: np.ndarray) -> float:
 
 
 def area_samples(vertices: np.ndarray, faces: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` points drawn uniformly by area on the mesh (numpy; independent of the Warp sampler)."""
-    p = vertices[faces]
-    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
-    face = rng.choice(len(faces), size=n, p=area / area.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    s = np.sqrt(r1)
-    w = np.stack([1 - s, s * (1 - r2), s * r2], axis=1)
-    return (p[face] * w[:, :, None]).sum(1)
+    """``n`` points drawn uniformly by area on the mesh (trimesh; independent of the Warp sampler)."""
+    points, _ = trimesh.sample.sample_surface(trimesh.Trimesh(vertices, faces, process=False), n, seed=rng)
+    return points

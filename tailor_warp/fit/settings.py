@@ -32,7 +32,7 @@ class FitSettings:
     default). Sample Chamfer never reaches zero: each sample's mirror image lands between random
     samples, a noise floor of the sample spacing (8 mm at 5 000 samples on a T-shirt) whose
     gradient, at lambda_sym = 5e5 the largest term, jitters vertices and wrecks triangles over
-    600 iterations (min angle 24 -> 5 degrees, 7 flipped faces). Our templates are built
+    600 iterations (figures in ``benchmarks/README.md``). Our templates are built
     mirror-symmetric, so their vertex set is its own mirror image and the vertex Chamfer is an
     exact, noise-free zero at symmetry; a garment whose ``mirror`` map has gaps (an imported,
     asymmetric mesh) falls back to the samples.
@@ -43,11 +43,10 @@ class FitSettings:
     fitted corner is at least ``angle_barrier_deg`` and grows as cot(angle) past it. It is not in
     the paper. Without it the fit squashes a few boundary-edge triangles at the armholes and
     shoulder straps, where L_coll pushes the open edge off the body while nothing resists shear
-    (L_lap and L_nc see positions and normals, not angles): at 300 iterations x 5 000 samples a
-    34 degree jumpsuit face at the armhole ended at 13.9 degrees on the "older female" body,
-    under the 15 degree acceptance limit; without L_coll it ended at 16.1, without the targets,
-    L_lap or L_nc still at 13.7-14.0. Starting the barrier at 18 degrees leaves every other face
-    (templates start at 20-28 degrees) untouched and stops squashed ones short of 15.
+    (L_lap and L_nc see positions and normals, not angles), below the 15 degree acceptance
+    limit (the measurement is in ``benchmarks/README.md``). Starting the barrier at 18 degrees
+    leaves every other face (templates start at 20-28 degrees) untouched and stops squashed ones
+    short of 15.
     ``lambda_guidance`` scales the guidance loss; None means 1 for ISM (Eq. 1 has no weight) and
     ``MEASURE_WEIGHT`` for measurement targets.
     """

@@ -8,7 +8,7 @@ the body (:mod:`~tailor_warp.garments.relax`), UV-mapped as the flat pattern
 (:mod:`~tailor_warp.garments.uv_layout`) and skinned to the body's skeleton
 (:mod:`~tailor_warp.garments.skinning`).
 
-Public API (imported on first use, so ``tailor --help`` loads nothing heavy):
+Public API:
 
 - ``list_templates(library_dirs=()) -> list[TemplateInfo]``: built-in and user templates.
 - ``find_template(name, library_dirs=()) -> TemplateInfo``
@@ -21,34 +21,31 @@ Public API (imported on first use, so ``tailor --help`` loads nothing heavy):
 - ``registered(vertices, faces, body, category)``: a foreign garment's openings put on the body's
   landmarks and its sleeves and legs turned onto its limbs (:mod:`~tailor_warp.garments.register`);
   ``sewing_pattern(vertices, faces, uv, uv_faces)``: its UVs as a metric sewing pattern, or None.
-- ``write_garment_layer(avatar_usda, garment, color=..., fabric=None) -> Path`` and
-  ``read_garments(avatar_usda) -> list[Garment]`` (from :mod:`tailor_warp.usd.garment`).
 - ``body_sizes(body) -> Sizes``: what patterns are graded by.
+
+The garment layer's writer and reader are :func:`tailor_warp.usd.garment.write_garment_layer` and
+:func:`tailor_warp.usd.garment.read_garments`. Importing this package loads Warp (the
+relaxation's kernels) but not torch, so ``tailor templates list`` stays quick.
 """
 
 from __future__ import annotations
 
-import importlib
+from tailor_warp.garments.build import build_garment
+from tailor_warp.garments.importer import import_garment
+from tailor_warp.garments.library import TemplateInfo, find_template, list_templates
+from tailor_warp.garments.register import registered, sewing_pattern
+from tailor_warp.garments.retarget import retarget_garment
+from tailor_warp.garments.sizing import Sizes, body_sizes
 
-_EXPORTS = {
-    "TemplateInfo": "tailor_warp.garments.library",
-    "list_templates": "tailor_warp.garments.library",
-    "find_template": "tailor_warp.garments.library",
-    "build_garment": "tailor_warp.garments.build",
-    "retarget_garment": "tailor_warp.garments.retarget",
-    "import_garment": "tailor_warp.garments.importer",
-    "registered": "tailor_warp.garments.register",
-    "sewing_pattern": "tailor_warp.garments.register",
-    "write_garment_layer": "tailor_warp.usd.garment",
-    "read_garments": "tailor_warp.usd.garment",
-    "body_sizes": "tailor_warp.garments.sizing",
-    "Sizes": "tailor_warp.garments.sizing",
-}
-
-__all__ = list(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'tailor_warp.garments' has no attribute {name!r}")
+__all__ = [
+    "Sizes",
+    "TemplateInfo",
+    "body_sizes",
+    "build_garment",
+    "find_template",
+    "import_garment",
+    "list_templates",
+    "registered",
+    "retarget_garment",
+    "sewing_pattern",
+]

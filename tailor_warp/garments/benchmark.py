@@ -22,11 +22,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def measure(args: argparse.Namespace) -> list[dict]:
+    import igl
     import trimesh
 
     from tailor_warp.body import build_body
     from tailor_warp.garments import build_garment, retarget_garment
-    from tailor_warp.garments.mesher import triangle_angles
     from tailor_warp.kernels import body_mesh, signed_distance
     from tailor_warp.spec import BodySpec
 
@@ -39,12 +39,12 @@ def measure(args: argparse.Namespace) -> list[dict]:
         seconds = time.perf_counter() - started
         first = first or garment
         v, f = garment.vertices, garment.faces
-        edges = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1), axis=0)
+        edges = igl.edges(f)
         lengths = np.linalg.norm(v[edges[:, 0]] - v[edges[:, 1]], axis=1)
         samples, _ = trimesh.sample.sample_surface(trimesh.Trimesh(v, f, process=False), 20_000, seed=0)
         rows.append({
             "template": name, "build_s": round(seconds, 2), "vertices": len(v), "triangles": len(f),
-            "min_angle_deg": round(float(triangle_angles(v, f).min()), 1),
+            "min_angle_deg": round(float(np.degrees(igl.internal_angles(v, f)).min()), 1),
             "edges_within_35pct": round(float(np.mean(np.abs(lengths / 0.01 - 1) <= 0.35)), 3),
             "deepest_mm": round(1000 * float(signed_distance(samples, collider).min()), 2),
         })

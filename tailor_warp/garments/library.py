@@ -31,8 +31,8 @@ from tailor_warp.spec import GARMENT_CATEGORIES
 
 log = logging.getLogger(__name__)
 
-MANIFEST = "manifest.json"
-MANIFEST_VERSION = 1
+TEMPLATE_MANIFEST = "manifest.json"
+TEMPLATE_MANIFEST_VERSION = 1
 
 
 @dataclass
@@ -67,14 +67,14 @@ def builtin_dir() -> Path:
 def read_manifest(folder: Path | str) -> list[TemplateInfo]:
     """The entries of the library ``folder``; a clear error for a missing or malformed manifest."""
     folder = Path(folder)
-    path = folder / MANIFEST
+    path = folder / TEMPLATE_MANIFEST
     if not path.is_file():
-        raise InputFileError(f"template library {str(folder)!r} has no {MANIFEST}: expected a folder made by 'tailor templates import'")
+        raise InputFileError(f"template library {str(folder)!r} has no {TEMPLATE_MANIFEST}: expected a folder made by 'tailor templates import'")
     try:
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise InputFileError(f"template manifest {str(path)!r} cannot be read as JSON: {exc}") from None
-    if not isinstance(data, dict) or data.get("version") != MANIFEST_VERSION or not isinstance(data.get("templates"), list):
+    if not isinstance(data, dict) or data.get("version") != TEMPLATE_MANIFEST_VERSION or not isinstance(data.get("templates"), list):
         raise InputFileError(f"template manifest {str(path)!r} is malformed: expected {{\"version\": 1, \"templates\": [...]}}")
     out = []
     for entry in data["templates"]:
@@ -127,8 +127,8 @@ def add_to_library(folder: Path | str, info: TemplateInfo) -> Path:
     if not info.name:
         raise InvalidParameterError("template name is empty: expected a name such as 'my_jacket'")
     folder = ensure_writable_dir(Path(folder))
-    entries = read_manifest(folder) if (folder / MANIFEST).is_file() else []
+    entries = read_manifest(folder) if (folder / TEMPLATE_MANIFEST).is_file() else []
     if any(e.name == info.name for e in entries):
         log.warning("replacing template %r in %s", info.name, folder)
     entries = [e for e in entries if e.name != info.name] + [info]
-    return write_json_atomic(folder / MANIFEST, {"version": MANIFEST_VERSION, "templates": [e.to_dict() for e in entries]})
+    return write_json_atomic(folder / TEMPLATE_MANIFEST, {"version": TEMPLATE_MANIFEST_VERSION, "templates": [e.to_dict() for e in entries]})

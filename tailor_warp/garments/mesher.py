@@ -11,6 +11,7 @@ share their seam vertices.
 
 from __future__ import annotations
 
+import igl
 import numpy as np
 from scipy.spatial import Delaunay, cKDTree
 
@@ -64,7 +65,7 @@ def _delaunay_inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
 
 
 def _missing_outline_segments(faces: np.ndarray, m: int) -> np.ndarray:
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    edges = igl.edges(faces)  # unique, smaller index first
     n = int(faces.max()) + 1 if len(faces) else m
     i = np.arange(m)
     outline = np.sort(np.stack([i, (i + 1) % m], axis=1), axis=1)
@@ -111,10 +112,10 @@ def triangulate_outline(outline: np.ndarray, h: float, name: str = "panel") -> t
     for _ in range(SMOOTHING_PASSES):
         if len(points) == m:
             break
-        edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-        sums = np.zeros_like(points)
-        np.add.at(sums, edges[:, 0], points[edges[:, 1]])
-        counts = np.bincount(edges[:, 0], minlength=len(points)).astype(np.float64)
+        adjacency = igl.adjacency_matrix(faces).astype(np.float64)
+        adjacency.resize(len(points), len(points))  # lattice points in no triangle have no neighbours
+        sums = adjacency @ points
+        counts = np.asarray(adjacency.sum(axis=1)).ravel()
         moved = points.copy()
         interior = np.arange(m, len(points))
         ok = counts[interior] > 0
@@ -141,15 +142,3 @@ def triangulate_outline(outline: np.ndarray, h: float, name: str = "panel") -> t
             "sharp for the target edge length): expected a smoother outline or a smaller edge length"
         )
     return points, faces.astype(np.int32)
-
-
-def triangle_angles(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Interior angles (F, 3) in degrees of triangles in 2D or 3D."""
-    p = points[faces]
-    out = np.empty((len(faces), 3))
-    for k in range(3):
-        a = p[:, (k + 1) % 3] - p[:, k]
-        b = p[:, (k + 2) % 3] - p[:, k]
-        cos = np.einsum("ij,ij->i", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
-        out[:, k] = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-    return out

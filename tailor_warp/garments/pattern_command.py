@@ -28,8 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from tailor_warp.atomic import ensure_writable_dir, write_text_atomic
     from tailor_warp.errors import InputFileError, InvalidParameterError
-    from tailor_warp.garments import read_garments
     from tailor_warp.garments.pattern_export import pattern_json_text, pattern_svg
+    from tailor_warp.usd.garment import read_garments
 
     out = Path(args.out)
     if out.suffix.lower() not in SUFFIXES:

@@ -12,13 +12,20 @@ job (Newton's Style3D). The rest lengths are the flat pattern's, so relaxed tria
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+import igl
 import numpy as np
 import warp as wp
 from rich.progress import track
 
-from tailor_warp.garments.mesher import triangle_angles
-from tailor_warp.kernels import BodyMesh, body_mesh, closest_body_points
 from tailor_warp.types import Body
+
+if TYPE_CHECKING:
+    from tailor_warp.kernels import BodyMesh
+
+# tailor_warp.kernels loads torch (its losses): it is imported where a collider is used, so that
+# importing tailor_warp.garments (``tailor templates list``) stays light.
 
 CLEARANCE = 0.004  # m the iterations keep between cloth vertices and the body's surface
 FINAL_CLEARANCE = 0.002  # m every vertex of the relaxed garment is guaranteed (see relax)
@@ -39,6 +46,8 @@ RELAXATION = 1.6  # Jacobi over-relaxation of the edge constraints (converges fo
 
 def body_collider(body: Body, device: str = "cpu") -> BodyMesh:
     """The body's BVH (signed by pseudo-normals on a closed body, by winding numbers otherwise)."""
+    from tailor_warp.kernels import body_mesh
+
     return body_mesh(body.vertices, body.faces, device=device)
 
 
@@ -48,9 +57,11 @@ def push_out(points: np.ndarray, collider: BodyMesh, clearance: float = CLEARANC
     With ``only`` (indices), just those points are checked, and their signed distances are
     returned too.
     """
+    from tailor_warp.kernels import closest_points
+
     p = np.asarray(points, dtype=np.float64)
     idx = np.arange(len(p)) if only is None else only
-    c, d = closest_body_points(p[idx], collider)
+    c, d = closest_points(p[idx], collider)
     hit = (d < clearance) & (np.abs(d) > 1e-9)
     outward = (p[idx][hit] - c[hit]) / d[hit, None]  # the sign turns inside offsets outward
     out = p.copy()
@@ -96,6 +107,8 @@ def _jacobi(x: np.ndarray, edges: np.ndarray, rest: np.ndarray, movable: np.ndar
     ``snug`` vertices are also drawn toward the body. With ``movable`` (a boolean mask) only those
     vertices move, along the edges that touch them.
     """
+    from tailor_warp.kernels import closest_points
+
     if movable is not None:
         keep = movable[edges[:, 0]] | movable[edges[:, 1]]
         edges, rest = edges[keep], rest[keep]
@@ -127,7 +140,7 @@ def _jacobi(x: np.ndarray, edges: np.ndarray, rest: np.ndarray, movable: np.ndar
             else:
                 x, _ = push_out(x, collider, only=near)
             if len(snug):
-                c, d = closest_body_points(x[snug], collider)
+                c, d = closest_points(x[snug], collider)
                 far = d > SNUG_DISTANCE
                 pull = SNUG_PULL * (d[far] - SNUG_DISTANCE) / d[far]
                 x[snug[far]] += pull[:, None] * (c[far] - x[snug[far]])
@@ -156,7 +169,7 @@ def relax(vertices: np.ndarray, edges: np.ndarray, rest: np.ndarray, mirror: np.
     snug = np.zeros(0, dtype=np.int64) if snug is None else np.asarray(snug, dtype=np.int64)
     x = _jacobi(np.asarray(vertices, dtype=np.float64).copy(), edges, rest, None, collider, mirror, iterations, snug, show_progress)
     for _ in range(POLISH_ROUNDS):
-        bad = triangle_angles(x, faces).min(axis=1) < POLISH_BELOW_DEG
+        bad = np.degrees(igl.internal_angles(x, faces)).min(axis=1) < POLISH_BELOW_DEG
         if not bad.any():
             break
         movable = np.zeros(len(x), dtype=bool)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import igl
 import numpy as np
 
 from tailor_warp.errors import InvalidMeshError
@@ -189,38 +190,20 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
 
 def _edges_and_rest_lengths(faces: np.ndarray, uv_faces: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unique mesh edges and their length in the flat pattern (averaged over the faces using them)."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    t = np.concatenate([uv_faces[:, [0, 1]], uv_faces[:, [1, 2]], uv_faces[:, [2, 0]]])
+    _, edges, edge_of, _, _ = igl.unique_edge_map(faces)
+    # igl's directed edges are the three sides opposite each corner, column by column
+    t = np.concatenate([uv_faces[:, [1, 2]], uv_faces[:, [2, 0]], uv_faces[:, [0, 1]]])
     lengths = np.linalg.norm(uv[t[:, 0]] - uv[t[:, 1]], axis=1)
-    key = np.sort(e, axis=1)
-    unique, inverse = np.unique(key, axis=0, return_inverse=True)
-    inverse = inverse.ravel()
-    rest = np.bincount(inverse, weights=lengths) / np.bincount(inverse)
-    return unique, rest
+    rest = np.bincount(edge_of, weights=lengths, minlength=len(edges)) / np.bincount(edge_of, minlength=len(edges))
+    return edges, rest
 
 
 def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
-    """Closed vertex loops along the edges used by one face only, in face order."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    key = np.sort(e, axis=1)
-    _, inverse, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    open_edges = e[count[inverse.ravel()] == 1]
-    nxt = {}
-    for a, b in open_edges.tolist():
-        if a in nxt:
-            raise InvalidMeshError("mesh boundary passes twice through one vertex: expected a manifold garment")
-        nxt[a] = b
-    loops, seen = [], set()
-    for start in nxt:
-        if start in seen:
-            continue
-        loop, v = [], start
-        while v not in seen:
-            seen.add(v)
-            loop.append(v)
-            v = nxt.get(v, start)
-        loops.append(np.array(loop, dtype=np.int32))
-    return loops
+    """Closed vertex loops along the edges used by one face only, in face order (libigl)."""
+    _, count = np.unique(igl.boundary_facets(faces)[0].ravel(), return_counts=True)
+    if (count > 2).any():
+        raise InvalidMeshError("mesh boundary passes twice through one vertex: expected a manifold garment")
+    return [np.asarray(loop, dtype=np.int32) for loop in igl.boundary_loop_all(faces)]
 
 
 def _labelled_loops(faces: np.ndarray, labels: dict, name: str) -> dict[str, list[np.ndarray]]:

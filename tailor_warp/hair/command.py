@@ -42,11 +42,11 @@ def hair_color(text: str) -> tuple[float, float, float]:
 def run(args: argparse.Namespace) -> int:
     from tailor_warp.atomic import write_json_atomic
     from tailor_warp.body import read_body
-    from tailor_warp.garments import read_garments
     from tailor_warp.hair import grow_hair, write_hair_layer
     from tailor_warp.hair.preview import preview_strands
     from tailor_warp.spec import HairSpec
     from tailor_warp.usd.avatar import avatar_file
+    from tailor_warp.usd.garment import read_garments
     from tailor_warp.usd.hair import read_hair
     from tailor_warp.usd.stage import validation_errors
 

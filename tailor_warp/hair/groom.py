@@ -172,7 +172,7 @@ class _Colliders:
     def __init__(self, body: Body, garments, device: str) -> None:
         import warp as wp
 
-        from tailor_warp.kernels import body_mesh, closest_body_points
+        from tailor_warp.kernels import body_mesh, closest_points
 
         self.device = device
         # the skin apart from the eyeballs and the tongue: the closest point on an eyeball would sign
@@ -188,7 +188,7 @@ class _Colliders:
             corners = vertices[faces]
             normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
             centre = corners.mean(axis=1)
-            closest, _ = closest_body_points(centre, self.body)
+            closest, _ = closest_points(centre, self.body)
             # each garment's faces are consistently wound; its outside is where most of them face
             # away from the body (not face by face: a collar pressed into the skin would flip)
             away = np.einsum("nd,nd->n", normal, centre - closest) >= 0.0

@@ -38,7 +38,7 @@ def parse_prompt(
     """
     if backend == "rules":
         if llm_options:
-            raise unknown_name_error("rules backend option", sorted(llm_options)[0], ["libraries", "matcher"])
+            raise unknown_name_error("rules backend option", min(llm_options), ["libraries", "matcher"])
         return parse_rules(prompt, libraries, matcher)
     if backend == "llm":
         return parse_llm(prompt, libraries, matcher, **llm_options)

@@ -31,13 +31,14 @@ import logging
 import sys
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import warp as wp
 
 from tailor_warp.errors import InvalidParameterError, check_range
+from tailor_warp.progress import progress_bar
 from tailor_warp.sim.fabrics import Fabric, newton_cloth_params
 from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS
 
@@ -56,9 +57,8 @@ def _scale_velocities(qd: wp.array(dtype=wp.vec3), factor: float):
 @dataclass(frozen=True)
 class DrapeSettings:
     """How the drape is simulated (every value is a solver argument). ``tailor bench sim`` prints
-    what the defaults cost over the full 120 frames: on the shared 2-core CPU (load ~3) 22 CPU-s
-    for 5k particles, 49 for 10k, 134 for 20k, about half of it Style3D's self-contact. A simcheck
-    stops once settled and verified, after 55 frames at the earliest (``min_frames``)."""
+    what the defaults cost over the full 120 frames (figures in ``benchmarks/README.md``). A
+    simcheck stops once settled and verified, after 55 frames at the earliest (``min_frames``)."""
 
     frames: int = 120  # at most 2 s at 60 fps: enough for a relaxed garment to fall onto the body and settle
     # settled: every garment has held static equilibrium this many frames in a row, after the
@@ -294,21 +294,6 @@ def _rest_on_patterns(model, cloths: list[Cloth]) -> None:
         model.edge_rest_angle.zero_()
 
 
-@contextlib.contextmanager
-def _frame_progress(frames: int, enabled: bool) -> Iterator[Callable[[], None]]:
-    """A rich progress bar over the drape's frames on stderr (a no-op when not enabled)."""
-    if not enabled:
-        yield lambda: None
-        return
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-    columns = (TextColumn("drape"), BarColumn(), MofNCompleteColumn(), TextColumn("frames"), TimeRemainingColumn())
-    with Progress(*columns, console=Console(file=sys.stderr), transient=True) as bar:
-        task = bar.add_task("drape", total=frames)
-        yield lambda: bar.advance(task)
-
-
 def grain_frames(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Each triangle flattened isometrically into its own 2D frame, u along the garment's grain.
 
@@ -459,7 +444,7 @@ def drape(
                 wp.launch(_scale_velocities, model.particle_count, inputs=[state0.particle_qd, velocity_scale], device=device)
 
     graph, use_graph = None, _can_replay_frames(settings, device, body_frames is None)
-    with _frame_progress(settings.frames, enabled=progress) as advance:
+    with progress_bar("drape frames", settings.frames, enabled=progress) as advance:
         for frame in range(settings.frames):
             if frame <= settings.gravity_ramp_frames:
                 model.set_gravity(gravity * min(1.0, (frame + 1) / (settings.gravity_ramp_frames + 1)))

@@ -9,6 +9,7 @@ exactly (segment against triangle, Moller-Trumbore), so all crossings along an e
 
 from __future__ import annotations
 
+import igl
 import numpy as np
 import warp as wp
 
@@ -59,19 +60,11 @@ def _count_edge_crossings(
         i0 = mesh_faces[3 * f]
         i1 = mesh_faces[3 * f + 1]
         i2 = mesh_faces[3 * f + 2]
-        if same_mesh != 0:
-            if i0 == e[0] or i1 == e[0] or i2 == e[0] or i0 == e[1] or i1 == e[1] or i2 == e[1]:
-                continue
+        if same_mesh != 0 and (i0 == e[0] or i1 == e[0] or i2 == e[0] or i0 == e[1] or i1 == e[1] or i2 == e[1]):
+            continue
         if _segment_crosses_triangle(p, q, m.points[i0], m.points[i1], m.points[i2]):
             n += 1
     counts[i] = n
-
-
-def unique_edges(faces: np.ndarray) -> np.ndarray:
-    """The mesh's undirected edges (E, 2), each once, smaller index first."""
-    f = np.asarray(faces, dtype=np.int64)
-    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    return np.unique(e, axis=0)
 
 
 def edge_crossings(
@@ -96,7 +89,7 @@ def edge_crossings(
 
 def self_intersections(vertices: np.ndarray, faces: np.ndarray, device: str = "cpu") -> int:
     """Number of (edge, triangle) crossings of the mesh through itself, adjacent pairs excluded."""
-    return int(edge_crossings(vertices, unique_edges(faces), vertices, faces, same_mesh=True, device=device).sum())
+    return int(edge_crossings(vertices, igl.edges(np.asarray(faces, dtype=np.int64)), vertices, faces, same_mesh=True, device=device).sum())
 
 
 def layer_crossings(vertices: np.ndarray, faces: np.ndarray, others: list[tuple[np.ndarray, np.ndarray]], device: str = "cpu") -> int:
@@ -106,11 +99,11 @@ def layer_crossings(vertices: np.ndarray, faces: np.ndarray, others: list[tuple[
     offsets = np.cumsum([0] + [len(v) for v, _ in others[:-1]])
     surface_v = np.concatenate([v for v, _ in others])
     surface_f = np.concatenate([np.asarray(f) + o for (_, f), o in zip(others, offsets)])
-    counts = edge_crossings(vertices, unique_edges(faces), surface_v, surface_f, same_mesh=False, device=device)
+    counts = edge_crossings(vertices, igl.edges(np.asarray(faces, dtype=np.int64)), surface_v, surface_f, same_mesh=False, device=device)
     return int(np.count_nonzero(counts))
 
 
 def body_crossings(vertices: np.ndarray, faces: np.ndarray, body_vertices: np.ndarray, body_faces: np.ndarray, device: str = "cpu") -> int:
     """Number of the cloth's edges that cross the body surface (GarmentCode's body-collision count)."""
-    counts = edge_crossings(vertices, unique_edges(faces), body_vertices, body_faces, same_mesh=False, device=device)
+    counts = edge_crossings(vertices, igl.edges(np.asarray(faces, dtype=np.int64)), body_vertices, body_faces, same_mesh=False, device=device)
     return int(np.count_nonzero(counts))

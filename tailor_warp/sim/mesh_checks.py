@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 
+import igl
 import numpy as np
 
 from tailor_warp.sim.intersections import self_intersections
@@ -36,9 +37,8 @@ def triangle_areas_and_aspects(vertices: np.ndarray, faces: np.ndarray) -> tuple
 
 def non_manifold_edges(faces: np.ndarray) -> int:
     """Number of undirected edges shared by more than two triangles."""
-    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(e, axis=0, return_counts=True)
-    return int(np.count_nonzero(counts > 2))
+    _, _, edge_of, _, _ = igl.unique_edge_map(np.asarray(faces, dtype=np.int64))
+    return int(np.count_nonzero(np.bincount(edge_of) > 2))
 
 
 def mesh_checks(vertices: np.ndarray, faces: np.ndarray, thresholds: Thresholds, device: str = "cpu") -> tuple[list[Check], list[str]]:

@@ -173,9 +173,9 @@ def simcheck_avatar(
 ) -> SimResult:
     """:func:`simcheck` on the avatar at ``avatar_usda``; with ``write``, drape.usdc and report.json beside it."""
     from tailor_warp.body import read_body
-    from tailor_warp.garments import read_garments
     from tailor_warp.report_file import update_report
     from tailor_warp.usd.drape import write_drape_layer
+    from tailor_warp.usd.garment import read_garments
     from tailor_warp.usd.stage import open_stage
 
     avatar_usda = Path(avatar_usda)

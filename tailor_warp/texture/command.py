@@ -52,12 +52,11 @@ def color_value(text: str) -> tuple[float, float, float]:
 def run(args: argparse.Namespace) -> int:
     from tailor_warp.atomic import write_json_atomic
     from tailor_warp.body import read_body
-    from tailor_warp.garments import read_garments, write_garment_layer
     from tailor_warp.texture.decal import apply_decal, read_decal
     from tailor_warp.texture.design import design_for, garment_spec_for
     from tailor_warp.texture.stage import fabric_attributes, texture_garments, write_textures
     from tailor_warp.usd.avatar import avatar_file
-    from tailor_warp.usd.garment import GARMENT_DIR, garment_id
+    from tailor_warp.usd.garment import GARMENT_DIR, garment_id, read_garments, write_garment_layer
     from tailor_warp.usd.stage import validation_errors
 
     avatar = avatar_file(args.avatar)
