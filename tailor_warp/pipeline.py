@@ -61,7 +61,6 @@ class GenerateSettings:
     force: bool = False
     previews: bool = True
     progress: bool = True
-    layer_format: str = "usdc"  # the layers with bulk data as crate (usdc) or text (usda); the root is always text
 
 
 def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
@@ -274,7 +273,6 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
                   settle_report: dict | None = None, hair=None, textures=None) -> dict[str, Any]:
     """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``."""
     from tailor_warp.body import write_avatar
-    from tailor_warp.usd.avatar import author_asset_info
     from tailor_warp.usd.drape import write_drape_layer
     from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.usd.stage import validation_errors
@@ -282,8 +280,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
     started = time.perf_counter()
     scratch = out_dir.with_name(f".{out_dir.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
-        avatar = write_avatar(scratch / "avatar.usda", body, settings.layer_format)
-        author_asset_info(avatar, out_dir.name, spec.prompt, spec.to_dict())
+        avatar = write_avatar(scratch / "avatar.usda", body)
         _write_textures(scratch, garments, textures)
         for garment_spec, garment in zip(spec.garments, garments):
             color = garment_spec.colors_rgb[0] if garment_spec.colors_rgb else None

@@ -263,8 +263,7 @@ def test_garment_layer_validates_and_reads_back(built, bodies, tmp_path):
         assert validation_errors(layer) == []
     assert validation_errors(avatar) == []
     root = Sdf.Layer.FindOrOpen(str(avatar))
-    payloads = [root.GetPrimAtPath(f"/Avatar/Garments/{n}").payloadList.explicitItems[0].assetPath for n in ("tshirt", "trousers")]
-    assert payloads == ["./garments/tshirt.usdc", "./garments/trousers.usdc"]  # crate layers, brought in as payloads
+    assert list(root.subLayerPaths)[-2:] == ["./garments/tshirt.usda", "./garments/trousers.usda"]
     back = {g.name: g for g in read_garments(avatar)}
     assert set(back) == {"tshirt", "trousers"}
     for original in (shirt, trousers):
@@ -295,7 +294,7 @@ def test_cli_lists_and_builds_templates(bodies, tmp_path):
     avatar = write_avatar(tmp_path, bodies["child"])
     result = _tailor("templates", "build", "skirt_pencil", "--avatar", str(avatar), "--param", "length=knee")
     assert result.returncode == 0, result.stderr
-    assert validation_errors(tmp_path / "garments" / "skirt_pencil.usdc") == []
+    assert validation_errors(tmp_path / "garments" / "skirt_pencil.usda") == []
     bad = _tailor("templates", "build", "skirt_pencil", "--avatar", str(avatar), "--param", "flare=nan")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
 
@@ -333,8 +332,8 @@ def test_a_flare_word_is_not_applied_twice():
     is asked the ratio that brings it to "full"."""
     from tailor_warp.body import build_body
     from tailor_warp.fit.targets import resolve_targets
-    from tailor_warp.garments.library import find_template
     from tailor_warp.garments.words import FLARE
+    from tailor_warp.template_library import find_template
 
     body = build_body()
     (cut_full,) = resolve_targets({"flare": "full"}, body, {"flare": 1.0}, {"flare": FLARE["full"]})
@@ -352,7 +351,7 @@ def _library(folder, entries):
 
 def test_one_manifest_rule_for_defaults_and_duplicate_names(tmp_path):
     from tailor_warp.errors import InputFileError
-    from tailor_warp.garments.library import list_templates
+    from tailor_warp.template_library import list_templates
 
     a = _library(tmp_path / "a", [{"name": "cape", "category": "upper"}, {"name": "tshirt", "category": "upper", "description": "mine"}])
     by_name = {t.name: t for t in list_templates([a])}

@@ -221,7 +221,7 @@ def test_symmetric_prints_mirror_under_x_to_minus_x(outfit):
 def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
     from tailor_warp.body import write_avatar
     from tailor_warp.cli import main
-    from tailor_warp.usd.garment import material_path, write_garment_layer
+    from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.usd.stage import validation_errors
 
     body, garment = outfit
@@ -233,7 +233,7 @@ def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
         assert (textures / f"tshirt_{name}.png").is_file(), name
     assert validation_errors(avatar) == []
     stage = Usd.Stage.Open(str(avatar))
-    surface = UsdShade.Shader(stage.GetPrimAtPath(f"{material_path('tshirt')}/Surface"))
+    surface = UsdShade.Shader(stage.GetPrimAtPath("/Avatar/Looks/Garment_tshirt/Surface"))
 
     def source(input_name: str) -> UsdShade.Shader:
         connected = surface.GetInput(input_name).GetConnectedSources()[0][0]

@@ -6,11 +6,11 @@
 The garment is built fresh from the template for the avatar's body (so running the command again
 gives the same garment, not a refit of a refit), fitted, settled on the body when the fit passed
 (its pattern flattened again and hung under gravity until it rests, :mod:`tailor_warp.sim.settle`;
-``--no-settle`` skips it), and written as ``garments/<id>.usdc`` (a payload of the avatar);
+``--no-settle`` skips it), and written as ``garments/<id>.usda``;
 the fit report goes into ``report.json`` beside the avatar under ``fit.<id>``. A fit that fails a
 check (:mod:`tailor_warp.fit.verdict`) leaves the avatar as it was (its earlier ``<id>`` layer and
 ``fit.<id>`` stay): the failed garment is written beside it, to be looked at, as
-``garments/<id>.failed.usdc`` (in no payload), its report under ``fit_failed.<id>``, and the
+``garments/<id>.failed.usda`` (in no sublayer), its report under ``fit_failed.<id>``, and the
 command exits 3 with one line per failed check on stderr. ``--spec`` is a
 JSON object (inline or a file) holding a garment spec (``{"fit": {"length": "knee"}}``; template
 and category default to the template's) or a whole avatar spec, whose garment of that template is
@@ -94,18 +94,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_failed_garment(avatar: str, garment) -> Path:
-    """``garments/<id>.failed.usdc`` (in the avatar's layer format) beside ``avatar``: the failed garment
-    on its own (over the body layer it binds to), in no payload, so the avatar keeps whatever it had
-    (a failed refit never replaces a garment that passed)."""
+    """``garments/<id>.failed.usda`` beside ``avatar``: the failed garment on its own, in no sublayer,
+    so the avatar keeps whatever it had (a failed refit never replaces a garment that passed)."""
     from tailor_warp.atomic import ensure_writable_dir
-    from tailor_warp.usd.garment import BODY_STEM, GARMENT_DIR, garment_id, garment_stage
-    from tailor_warp.usd.stage import export_with_sublayers, layer_file, sublayer_named
+    from tailor_warp.usd.garment import GARMENT_DIR, garment_id, garment_stage
+    from tailor_warp.usd.stage import save_stage
 
     ident = garment_id(garment.name)
     folder = ensure_writable_dir(Path(avatar).parent / GARMENT_DIR)
-    return export_with_sublayers(garment_stage(garment, f"./textures/{ident}_albedo.png"),
-                                 folder / layer_file(avatar, f"{ident}.failed"),
-                                 [f"../{name}" for name in sublayer_named(avatar, BODY_STEM)])
+    return save_stage(garment_stage(garment, f"./textures/{ident}_albedo.png"), folder / f"{ident}.failed.usda")
 
 
 def garment_spec(text: str | None, template: str, category: str):

@@ -32,10 +32,10 @@ from __future__ import annotations
 
 from tailor_warp.garments.build import build_garment
 from tailor_warp.garments.importer import import_garment
-from tailor_warp.garments.library import TemplateInfo, find_template, list_templates
 from tailor_warp.garments.register import registered, sewing_pattern
 from tailor_warp.garments.retarget import retarget_garment
 from tailor_warp.garments.sizing import Sizes, body_sizes
+from tailor_warp.template_library import TemplateInfo, find_template, list_templates
 
 __all__ = [
     "Sizes",

@@ -14,12 +14,12 @@ import numpy as np
 
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.garments import designs
-from tailor_warp.garments.library import TemplateInfo, find_template
 from tailor_warp.garments.relax import body_collider, relax
 from tailor_warp.garments.sizing import body_sizes
 from tailor_warp.garments.skinning import transfer_skin_weights
 from tailor_warp.garments.stitch import stitch
 from tailor_warp.garments.uv_layout import pack_pieces
+from tailor_warp.template_library import TemplateInfo, find_template
 from tailor_warp.types import Body, Garment
 
 log = logging.getLogger(__name__)

@@ -5,7 +5,7 @@
     tailor templates import jacket.obj --name my_jacket --category upper [--library DIR] [--avatar out/avatar.usda]
 
 ``build`` reads the body from the avatar, builds the garment for it and adds
-``garments/<name>.usdc`` to the avatar as a payload. ``import`` repairs the mesh, aligns it to the
+``garments/<name>.usda`` to the avatar's sublayers. ``import`` repairs the mesh, aligns it to the
 avatar's body (or an average body) and stores it in the user library, where ``build`` and
 ``tailor fit --library DIR`` find it by name.
 """

@@ -307,7 +307,7 @@ def _garment(name: str, category: str, vertices: np.ndarray, faces: np.ndarray, 
 def store_in_library(garment: Garment, library_dir: Path | str, body: Body, description: str = "") -> Path:
     """Save the garment's mesh as ``<name>.npz`` in ``library_dir`` and list it in the manifest."""
     from tailor_warp.atomic import ensure_writable_dir, write_atomic
-    from tailor_warp.garments.library import TemplateInfo, add_to_library
+    from tailor_warp.template_library import TemplateInfo, add_to_library
 
     folder = ensure_writable_dir(Path(library_dir))
     arrays = {"vertices": garment.vertices, "faces": garment.faces, "uv": garment.uv, "uv_faces": garment.uv_faces,

@@ -47,10 +47,10 @@ class Match:
 
 def template_library(libraries: Sequence[str | Path] = ()) -> list[Template]:
     """The built-in templates followed by those of each user library folder, in order, as the one
-    manifest reader (:func:`tailor_warp.garments.library.list_templates`) resolves them: a user
+    manifest reader (:func:`tailor_warp.template_library.list_templates`) resolves them: a user
     template with a built-in name replaces the built-in one; two user libraries naming the same
     template is an error."""
-    from tailor_warp.garments.library import builtin_dir, list_templates
+    from tailor_warp.template_library import builtin_dir, list_templates
 
     builtin = builtin_dir()
     return [Template(t.name, t.category, t.description, t.symmetric, "builtin" if t.folder == builtin else str(t.folder))
