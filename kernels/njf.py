@@ -17,9 +17,10 @@ the garment stays where the template was, and the result does not depend on whic
 pinned. Isolated vertices (referenced by no face) are components of their own and stay put.
 
 The reduced matrix is factored once with CHOLMOD through cholespy (supernodal, METIS ordering),
-on the CPU or the GPU. We chose it by measurement over SciPy's SuperLU and Warp's warm-started
-sparse CG (figures in benchmarks/README.md): the factorization is cheap at garment sizes and a
-solve costs a few forward/back substitutions, an order of magnitude less than CG to 1e-10.
+on the CPU or the GPU, in float64. We chose it by measurement (``tailor bench njf --solvers``,
+figures in benchmarks/README.md) over SciPy's SuperLU, a Jacobi-preconditioned CG warm-started
+from the last iteration (hundreds of times slower) and cholespy's float32 factor (no faster on
+the CPU, with an error of 2e-5 of the mesh's size against 4e-13).
 Since L is symmetric, the backward pass is one more solve with the same factor.
 """
 

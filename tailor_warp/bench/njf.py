@@ -15,11 +15,12 @@ steps excluded (kernel compilation, first factor use), one thread for torch, lib
 (Warp's CPU backend is single-threaded), medians over the timed steps.
 
 Rows (one JSON object each): per size, one row per side (``side`` warp or reference) with the
-per-term milliseconds of an instrumented step (each term's forward; ``backward_ms`` the whole
-backward pass to the Jacobians; on CUDA each part is synchronized), ``step_ms`` and ``cpu_ms``
-(wall and ``time.process_time``) of an uninstrumented step, and on CUDA ``kernel_ms`` (the
-profiler's kernel time in one step), ``kernels`` and ``kernel_share``; then one ``side: ratio``
-row, reference over Warp, per key. ``--solvers`` instead times the Poisson solver candidates.
+per-part milliseconds of an instrumented step (each term's forward; ``backward_ms`` the whole
+backward pass to the Jacobians; CPU time on the CPU, synchronized wall time on CUDA),
+``step_ms`` and ``cpu_ms`` (wall and ``time.process_time``) of an uninstrumented step, and on
+CUDA ``kernel_ms`` (the profiler's kernel time in one step), ``kernels`` and ``kernel_share``;
+then one ``side: ratio`` row, reference over Warp, per key. ``--solvers`` instead times the
+Poisson solver candidates.
 """
 
 from __future__ import annotations
@@ -41,6 +42,8 @@ PART = {"collision": "collision", "blocking": "blocking", "symmetry": "symmetry"
 PARTS = ("solve", "sampling", "collision", "blocking", "symmetry", "regularisers", "backward", "adam")
 EPS = 0.005
 LR = 0.002
+CG_TOLERANCE = 1e-8  # relative residual; a direct solve is at ~1e-15
+CG_MAX_ITERATIONS = 5000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -169,10 +172,12 @@ class WarpStep:
 
 
 class _Clock:
-    """Wall milliseconds per part of a step; on CUDA each part is synchronized on both ends."""
+    """Milliseconds per part of a step: CPU time (``time.process_time``) on the CPU, where other
+    processes' load inflates wall time, and wall time on CUDA with each part synchronized."""
 
     def __init__(self, cuda: bool) -> None:
         self.cuda, self.ms = cuda, defaultdict(float)
+        self.now = time.perf_counter if cuda else time.process_time
 
     @contextlib.contextmanager
     def __call__(self, part: str):
@@ -180,11 +185,11 @@ class _Clock:
 
         if self.cuda:
             torch.cuda.synchronize()
-        start = time.perf_counter()
+        start = self.now()
         yield
         if self.cuda:
             torch.cuda.synchronize()
-        self.ms[part] += 1000.0 * (time.perf_counter() - start)
+        self.ms[part] += 1000.0 * (self.now() - start)
 
 
 def _untimed(part: str):
@@ -261,13 +266,16 @@ def _kernel_figures(step, step_ms: float) -> dict:
     return {"kernel_ms": round(kernel_ms, 3), "kernels": len(kernels), "kernel_share": round(kernel_ms / step_ms, 3) if step_ms > 0 else None}
 
 def _time_solvers(n_vertices: int) -> dict:
-    """Factor and solve times of the Poisson candidates on the skirt of ``n_vertices``."""
+    """Factor and solve times of the Poisson candidates on the skirt of ``n_vertices``, on the CPU.
+
+    Each solves the 3 right-hand sides of the next iteration (the current ones perturbed as one
+    Adam step would); ``*_error`` is the largest vertex error against cholespy's float64 solve,
+    relative to the garment's size. CG is scipy's, Jacobi-preconditioned, warm-started from the
+    current iteration's solution, to a relative residual of ``CG_TOLERANCE``.
+    """
     import cholespy
     import scipy.sparse.linalg as spla
     import torch
-    import warp as wp
-    import warp.optim.linear as wpl
-    import warp.sparse as wps
 
     from tailor_warp.kernels import njf_operators
 
@@ -277,40 +285,44 @@ def _time_solvers(n_vertices: int) -> dict:
     n = a.shape[0]
     rng = np.random.default_rng(0)
     b = a @ (gv[ops.free] + rng.normal(scale=0.01, size=(n, 3)))
-    # a next-iteration right-hand side: what one Adam step (lr 0.002) changes
     b_next = b + 0.002 * np.abs(b).mean() * rng.normal(size=b.shape)
+    size = float(np.ptp(gv, axis=0).max())
     row: dict = {"vertices": len(gv)}
+    rows, cols = torch.as_tensor(a.row, dtype=torch.int32), torch.as_tensor(a.col, dtype=torch.int32)
+
+    exact = None
+    for name, solver, dtype in (("cholespy", cholespy.CholeskySolverD, torch.float64), ("cholespy_f32", cholespy.CholeskySolverF, torch.float32)):
+        start = time.perf_counter()
+        chol = solver(n, rows, cols, torch.as_tensor(a.data, dtype=dtype), cholespy.MatrixType.COO)
+        row[f"{name}_factor_ms"] = 1000 * (time.perf_counter() - start)
+        bt, xt = torch.as_tensor(b_next, dtype=dtype), torch.empty(n, 3, dtype=dtype)
+        row[f"{name}_solve_ms"] = _best_ms(lambda: chol.solve(bt, xt))
+        if exact is None:
+            exact = xt.double().numpy().copy()
+        else:
+            row[f"{name}_error"] = float(np.abs(xt.double().numpy() - exact).max() / size)
 
     start = time.perf_counter()
-    chol = cholespy.CholeskySolverD(
-        n, torch.as_tensor(a.row, dtype=torch.int32), torch.as_tensor(a.col, dtype=torch.int32), torch.as_tensor(a.data), cholespy.MatrixType.COO
-    )
-    row["cholespy_factor_ms"] = 1000 * (time.perf_counter() - start)
-    bt, xt = torch.as_tensor(b_next), torch.empty(n, 3, dtype=torch.float64)
-    row["cholespy_solve_ms"] = _best_ms(lambda: chol.solve(bt, xt))
-
-    start = time.perf_counter()
-    lu = spla.splu(a.tocsc())
+    lu = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")  # a symmetric ordering for a symmetric matrix
     row["superlu_factor_ms"] = 1000 * (time.perf_counter() - start)
     row["superlu_solve_ms"] = _best_ms(lambda: lu.solve(b_next))
+    row["superlu_error"] = float(np.abs(lu.solve(b_next) - exact).max() / size)
 
-    if n_vertices > CG_MAX_VERTICES:
-        return row  # Warp's CG costs minutes per solve on the CPU beyond this size
+    csr = a.tocsr()
+    jacobi = spla.LinearOperator((n, n), matvec=lambda x, d=1.0 / csr.diagonal(): d * x)
     x_prev = lu.solve(b)
-    matrix = wps.bsr_from_triplets(n, n, wp.array(a.row, dtype=int), wp.array(a.col, dtype=int), wp.array(a.data, dtype=wp.float64))
-    wpl.cg(matrix, wp.array(b[:, 0], dtype=wp.float64), wp.zeros(n, dtype=wp.float64), maxiter=2, use_cuda_graph=False)  # compile
-    cg_ms, iterations, residual = 0.0, 0, 0.0
-    for c in range(3):  # warm-started from the previous right-hand side's solution
-        x = wp.array(x_prev[:, c].copy(), dtype=wp.float64)
-        start = time.perf_counter()
-        it, err, _ = wpl.cg(matrix, wp.array(b_next[:, c], dtype=wp.float64), x, tol=CG_TOLERANCE, maxiter=CG_MAX_ITERATIONS, use_cuda_graph=False)
-        cg_ms += 1000 * (time.perf_counter() - start)
-        iterations += int(it.numpy()[0]) if hasattr(it, "numpy") else int(it)
-        residual = max(residual, float(err.numpy()[0]) if hasattr(err, "numpy") else float(err))
-    bx, y = wp.array(b_next[:, 0], dtype=wp.float64), wp.zeros(n, dtype=wp.float64)
-    spmv_ms = _best_ms(lambda: wps.bsr_mv(matrix, bx, y))
-    # the floor: CG cannot beat one sparse product per iteration, whatever its overheads
-    row |= {"warp_cg_warm_solve_ms": cg_ms, "warp_cg_iterations": iterations, "warp_cg_residual": residual, "warp_cg_floor_ms": iterations * spmv_ms}
+    iterations = [0]
+
+    def cg():
+        out = np.empty_like(b_next)
+        for c in range(3):
+            out[:, c], _ = spla.cg(csr, b_next[:, c], x0=x_prev[:, c], rtol=CG_TOLERANCE, maxiter=CG_MAX_ITERATIONS, M=jacobi,
+                                   callback=lambda _: iterations.__setitem__(0, iterations[0] + 1))
+        return out
+
+    row["cg_warm_solve_ms"] = _best_ms(cg, repeats=1)
+    row["cg_iterations"] = iterations[0]
+    row["cg_error"] = float(np.abs(cg() - exact).max() / size)
     return row
 
 
