@@ -44,6 +44,7 @@ EPS = 0.005
 LR = 0.002
 CG_TOLERANCE = 1e-8  # relative residual; a direct solve is at ~1e-15
 CG_MAX_ITERATIONS = 5000
+CG_MAX_VERTICES = 12_000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -271,7 +272,8 @@ def _time_solvers(n_vertices: int) -> dict:
     Each solves the 3 right-hand sides of the next iteration (the current ones perturbed as one
     Adam step would); ``*_error`` is the largest vertex error against cholespy's float64 solve,
     relative to the garment's size. CG is scipy's, Jacobi-preconditioned, warm-started from the
-    current iteration's solution, to a relative residual of ``CG_TOLERANCE``.
+    current iteration's solution, to a relative residual of ``CG_TOLERANCE``, on meshes of up to
+    ``CG_MAX_VERTICES``.
     """
     import cholespy
     import scipy.sparse.linalg as spla
@@ -308,6 +310,8 @@ def _time_solvers(n_vertices: int) -> dict:
     row["superlu_solve_ms"] = _best_ms(lambda: lu.solve(b_next))
     row["superlu_error"] = float(np.abs(lu.solve(b_next) - exact).max() / size)
 
+    if n_vertices > CG_MAX_VERTICES:
+        return row  # CG takes minutes per solve beyond this size (2 minutes at 40k vertices)
     csr = a.tocsr()
     jacobi = spla.LinearOperator((n, n), matvec=lambda x, d=1.0 / csr.diagonal(): d * x)
     x_prev = lu.solve(b)
