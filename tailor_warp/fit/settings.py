@@ -10,10 +10,10 @@ from dataclasses import dataclass
 MEASURE_WEIGHT = 1e5
 
 # Surface samples per iteration when FitSettings.samples is None: the paper's 50 000 on CUDA, and
-# 5 000 on the CPU, where Warp runs one thread: `tailor bench fit` (t-shirt, 600 iterations) took
-# 101 s at 50 000 and 29 s at 5 000 on this project's 2-core machine, with every target met and
-# the min angle 25.7 deg either way (collision and blocking are sampled; L_sym, L_lap, L_nc and
-# L_angle see every vertex whatever the sample count).
+# 5 000 on the CPU, where Warp runs one thread: a tenth of the samples costs about a third of the
+# time with every target met and the same min angle (`tailor bench fit`, figures in
+# benchmarks/README.md): collision and blocking are sampled; L_sym, L_lap, L_nc and L_angle see
+# every vertex whatever the sample count.
 PAPER_SAMPLES = 50_000
 CPU_SAMPLES = 5_000
 
