@@ -229,6 +229,21 @@ def test_mirror_partners_are_found_about_the_garments_own_plane(body):
     assert found[moved] == -1 and found[nearest[moved]] == -1 and (found >= 0).sum() == len(v) - 2
 
 
+def test_the_retarget_smooths_displacements_and_leaves_a_shift_alone():
+    """(I + w L) d' = d: a uniform shift (L of a constant is 0) comes through unchanged; a
+    one-vertex spike is spread over its neighbours."""
+    from tailor_warp.garments.retarget import smoothed_displacement
+
+    v, f = tpose_shirt()
+    shift = np.array([0.01, -0.02, 0.03])
+    np.testing.assert_allclose(smoothed_displacement(v, v + shift, f), v + shift, atol=1e-12)
+    spiked = v.copy()
+    spiked[100, 2] += 0.01
+    out = smoothed_displacement(v, spiked, f) - v
+    ring = np.unique(f[(f == 100).any(axis=1)])
+    assert 0.0 < out[100, 2] < 0.01 and (out[ring[ring != 100], 2] > 0).all()
+
+
 def test_only_exact_mirror_pairs_are_kept_symmetric_by_the_retarget():
     from tailor_warp.garments.retarget import exact_mirror_pairs
     from tailor_warp.types import Garment
@@ -296,9 +311,29 @@ def test_foreign_shirt_fits_the_body_at_a_light_setting(imported, body):
 
     garments, _ = imported
     shirt = garments["tpose_shirt"]
-    _, report = fit_garment(shirt, body, GarmentSpec(category="upper", template="tpose_shirt"),
-                            settings=FitSettings(iterations=300, samples=3000))
+    fitted, report = fit_garment(shirt, body, GarmentSpec(category="upper", template="tpose_shirt"),
+                                 settings=FitSettings(iterations=300, samples=3000))
     assert report.passed, report.failures()  # penetration, symmetry and angles, by the verdict's own code
+    # asked for no length, an imported garment keeps its hem and cuffs where they were modelled
+    # (measured here on the vertices; without a target the regularisers had shortened it)
+    assert {t.kind for t in report.targets} == {"hem_height", "sleeve_end"}
+    for label in ("hem", "cuff_left", "cuff_right"):
+        ring = np.concatenate(shirt.boundaries[label])
+        moved = np.linalg.norm(fitted.vertices[ring].mean(0) - shirt.vertices[ring].mean(0))
+        assert moved < 0.015, (label, moved)
+
+
+def test_the_t_pose_shirt_carried_to_a_muscular_body_has_no_slivers(imported):
+    """Underarm vertices attach to the arm and to the torso; carried raw onto the muscular male they
+    made 0.5 degree slivers (the fit then flipped faces there)."""
+    import igl
+
+    from tailor_warp.body import build_body
+    from tailor_warp.garments import build_garment
+
+    target = build_body(BodySpec(**BODIES["muscular male"]))
+    shirt = build_garment("tpose_shirt", target, library_dirs=[imported[1]])
+    assert np.degrees(igl.internal_angles(shirt.vertices, shirt.faces.astype(np.int64))).min() >= 15.0
 
 
 BODIES = {
@@ -314,11 +349,13 @@ BODIES = {
 @pytest.mark.parametrize("body_name", list(BODIES))
 @pytest.mark.parametrize("garment", ["tpose_shirt", "game_skirt", "pattern_skirt"])
 def test_foreign_garment_on_contrasting_bodies(imported, garment, body_name):
-    """Acceptance: at most 0.1 % of samples 2 mm inside, symmetric within 5 mm, READY in simcheck."""
+    """Acceptance: at most 0.1 % of samples 2 mm inside, symmetric within 5 mm, READY in simcheck,
+    the garment fitted and settled as ``tailor fit`` delivers it."""
     from tailor_warp.body import build_body
     from tailor_warp.fit import FitSettings, fit_garment
     from tailor_warp.garments import build_garment
     from tailor_warp.sim import simcheck
+    from tailor_warp.sim.settle import settle
     from tailor_warp.spec import GarmentSpec
 
     _, library = imported
@@ -328,7 +365,9 @@ def test_foreign_garment_on_contrasting_bodies(imported, garment, body_name):
     checks = {c.name: c for c in report.checks}
     assert checks["penetration"].passed, checks["penetration"].line()
     assert checks["symmetry"].passed, checks["symmetry"].line()
-    sim = simcheck(target, [fitted])
+    assert report.passed, report.failures()  # tailor fit settles only a fit that passed
+    [settled], _ = settle(target, [fitted], progress=False)
+    sim = simcheck(target, [settled], progress=False)
     assert sim.report.ready, sim.report.failures()
 
 

@@ -110,7 +110,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     body_mesh_m = body_mesh(body.vertices, body.faces, device=device)
     measures = GarmentMeasures(garment, body, body_mesh_m)
     before = {k: float(v) for k, v in measures.measure(torch.as_tensor(template), seed=settings.seed).items()}
-    targets = resolve_targets(garment_spec.fit, body, before, garment.design)
+    targets = resolve_targets(garment_spec.fit, body, before, garment.design, as_modelled=not garment.design)
     if isinstance(guidance, str):
         if guidance != "measure":
             raise InvalidParameterError(f"guidance {guidance!r} is not built in: expected 'measure' or a guidance object (ISMGuidance)")

@@ -62,7 +62,7 @@ def ease_band(body: Body, category: str) -> tuple[float, float, float]:
 
 
 def resolve_targets(fit: dict[str, str | float], body: Body, current: dict[str, float],
-                    graded: Mapping[str, object] | None = None) -> list[Target]:
+                    graded: Mapping[str, object] | None = None, as_modelled: bool = False) -> list[Target]:
     """The targets ``fit`` asks for on ``body``; ``current`` holds the garment's measurements as it
     comes in (the keys of :meth:`tailor_warp.fit.measure.GarmentMeasures.measure`), which deltas add
     to and which say whether the garment has a hem, sleeves or a neck opening at all. ``graded`` is
@@ -70,8 +70,13 @@ def resolve_targets(fit: dict[str, str | float], body: Body, current: dict[str, 
     over the one the pattern was already cut with, so a circle skirt asked "full" is not flared twice.
 
     Entries the garment cannot honour without changing its topology (``sleeve: sleeveless`` on a
-    sleeved template, a sleeve length on a sleeveless one) are left out.
+    sleeved template, a sleeve length on a sleeveless one) are left out. ``as_modelled`` (a garment
+    graded by no design: an imported one) keeps the hem and cuffs where they come in unless a word
+    moves them: with no target the fit's regularisers shorten it (a T-pose shirt's hem rose 29 cm on
+    the muscular male, a pattern skirt's 9 cm), and no check would notice.
     """
+    if as_modelled:
+        fit = {"length_delta_cm": 0.0, "sleeve_delta_cm": 0.0, **fit}  # a word given overrides (it comes later)
     targets: list[Target] = []
 
     def add(kind: str, value: float, source: str) -> None:

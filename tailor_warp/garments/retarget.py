@@ -4,7 +4,9 @@ Every garment vertex is attached to its nearest point on the source body (face, 
 coordinates) with its offset in that face's frame (tangent, bitangent, normal). On the target
 body, which shares the source's topology (every Anny body does), the same face carries the
 offset to the new shape, so the garment follows the body-shape difference: a wider chest pushes
-the shirt out, longer legs lengthen the trousers. A short collision pass then clears whatever
+the shirt out, longer legs lengthen the trousers. Neighbouring vertices can be attached to
+different limbs (an underarm to the arm and to the torso), so the carried displacements are
+smoothed over the garment's own edges before use. A short collision pass then clears whatever
 the new body pushes through, and skin weights are transferred from the new body.
 """
 
@@ -21,6 +23,11 @@ from tailor_warp.types import Body, Garment
 
 SETTLE_PASSES = 3
 MIRROR_EXACT = 1e-4  # m: mirror partners this close to each other's mirror image are kept symmetric
+# weight of the garment's uniform Laplacian in the displacement smoothing, (I + w L) d' = d. The
+# T-pose shirt carried raw onto the muscular male, the older female and the short heavy body had
+# underarm slivers of 0.5-1.7 degrees (the fit then flipped 10-13 faces there); at 1 (about one
+# ring of neighbours) the smallest angle was 15.2-17.9 degrees, 16.3 on the body it was made for
+DISPLACEMENT_SMOOTHING = 1.0
 
 
 def face_frames(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -63,9 +70,25 @@ def exact_mirror_pairs(garment: Garment) -> np.ndarray:
     return has & (partner[partner] == np.arange(len(v))) & (gap < MIRROR_EXACT)
 
 
+def smoothed_displacement(vertices: np.ndarray, moved: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``moved`` with its displacement from ``vertices`` smoothed over the mesh's edges:
+    (I + ``DISPLACEMENT_SMOOTHING`` L) d' = d, L the uniform graph Laplacian (scipy)."""
+    import igl
+    from scipy.sparse import identity
+    from scipy.sparse.csgraph import laplacian
+    from scipy.sparse.linalg import factorized
+
+    adjacency = igl.adjacency_matrix(np.asarray(faces, dtype=np.int64)).astype(np.float64)
+    system = (identity(len(vertices)) + DISPLACEMENT_SMOOTHING * laplacian(adjacency)).tocsc()
+    solve = factorized(system)
+    d = np.asarray(moved, dtype=np.float64) - vertices
+    return vertices + np.column_stack([solve(d[:, k]) for k in range(3)])
+
+
 def retarget_garment(garment: Garment, from_body: Body, to_body: Body, device: str = "cpu") -> Garment:
     """``garment`` (built on ``from_body``) moved onto ``to_body``, outside it, skinned to it."""
-    moved = retarget_points(garment.vertices, from_body, to_body)
+    source = np.asarray(garment.vertices, dtype=np.float64)
+    moved = smoothed_displacement(source, retarget_points(source, from_body, to_body), garment.faces)
     collider = body_collider(to_body, device)
     pairs = exact_mirror_pairs(garment)
     for _ in range(SETTLE_PASSES):
