@@ -1,4 +1,4 @@
-"""The one progress bar of the long stages (fit, drape, texture diffusion).
+"""The one progress bar of the long stages (garment relaxation, fit, drape, texture diffusion).
 
 rich, on stderr so a command's stdout stays its result (``--json``), transient so a finished
 stage leaves no bar behind, and a no-op when not asked for so callers need no branch.

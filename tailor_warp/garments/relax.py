@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING
 import igl
 import numpy as np
 import warp as wp
-from rich.progress import track
 
+from tailor_warp.progress import progress_bar
 from tailor_warp.types import Body
 
 if TYPE_CHECKING:
@@ -125,26 +125,27 @@ def _jacobi(x: np.ndarray, edges: np.ndarray, rest: np.ndarray, movable: np.ndar
     moved = wp.zeros(n, dtype=wp.vec3, device=device)
     everyone = np.arange(n) if movable is None else np.flatnonzero(movable)
     near = everyone
-    steps = track(range(iterations), description="relaxing garment") if show_progress else range(iterations)
     state = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
-    for it in steps:
-        delta.zero_()
-        wp.launch(_edge_corrections, len(edges), inputs=[state, i, j, rest_wp], outputs=[delta], device=device)
-        wp.launch(_apply_corrections, n, inputs=[state, delta, scale_wp], outputs=[moved], device=device)
-        wp.launch(_mirrored, n, inputs=[moved, mirror_wp], outputs=[state], device=device)
-        if it % COLLIDE_EVERY == 0:
-            x = state.numpy().astype(np.float64)
-            if it % FULL_EVERY == 0:
-                x, dist = push_out(x, collider, only=everyone)
-                near = everyone[dist < NEAR]
-            else:
-                x, _ = push_out(x, collider, only=near)
-            if len(snug):
-                c, d = closest_points(x[snug], collider)
-                far = d > SNUG_DISTANCE
-                pull = SNUG_PULL * (d[far] - SNUG_DISTANCE) / d[far]
-                x[snug[far]] += pull[:, None] * (c[far] - x[snug[far]])
-            state = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
+    with progress_bar("relaxing garment", iterations, show_progress) as advance:
+        for it in range(iterations):
+            delta.zero_()
+            wp.launch(_edge_corrections, len(edges), inputs=[state, i, j, rest_wp], outputs=[delta], device=device)
+            wp.launch(_apply_corrections, n, inputs=[state, delta, scale_wp], outputs=[moved], device=device)
+            wp.launch(_mirrored, n, inputs=[moved, mirror_wp], outputs=[state], device=device)
+            if it % COLLIDE_EVERY == 0:
+                x = state.numpy().astype(np.float64)
+                if it % FULL_EVERY == 0:
+                    x, dist = push_out(x, collider, only=everyone)
+                    near = everyone[dist < NEAR]
+                else:
+                    x, _ = push_out(x, collider, only=near)
+                if len(snug):
+                    c, d = closest_points(x[snug], collider)
+                    far = d > SNUG_DISTANCE
+                    pull = SNUG_PULL * (d[far] - SNUG_DISTANCE) / d[far]
+                    x[snug[far]] += pull[:, None] * (c[far] - x[snug[far]])
+                state = wp.array(x.astype(np.float32), dtype=wp.vec3, device=device)
+            advance()
     return state.numpy().astype(np.float64)
 
 
