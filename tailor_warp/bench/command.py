@@ -12,7 +12,7 @@ BENCHMARKS: dict[str, str] = {
     "njf": "tailor_warp.bench.njf",
     "fit": "tailor_warp.bench.fit",
     "sim": "tailor_warp.bench.sim",
-    "garments": "tailor_warp.garments.benchmark",
+    "garments": "tailor_warp.bench.garments",
     "generate": "tailor_warp.bench.generate",
     "batch": "tailor_warp.bench.batch",
     "texture": "tailor_warp.bench.texture",
