@@ -24,6 +24,7 @@ from tailor_warp.mesh_arrays import checked_mesh
 from tailor_warp.raycast import RayCaster, camera_ray
 
 _MARGIN = 0.05  # fraction of the image left empty on each side of the framed box
+_TILE = wp.constant(8)  # side in pixels of the tiles a view culls its rays by: only tiles some garment triangle may cover cast
 PERSPECTIVE_FOV_DEG = 30.0
 
 
@@ -231,23 +232,79 @@ def render_views(
             buffers = ViewBuffers(wp.empty(shape, dtype=wp.int32), wp.empty(shape, dtype=wp.float32),
                                   wp.empty(shape, dtype=wp.vec3), wp.empty(shape, dtype=wp.vec2), wp.empty(shape, dtype=wp.vec3))
             vec = [wp.vec3(*np.asarray(a, dtype=np.float32)) for a in (camera.position, camera.direction, camera.right, camera.up)]
-            wp.launch(_render_view, dim=shape, inputs=[
-                caster.mesh_id, len(surface.faces), garment[0], corners[0], garment[1], corners[1], *vec,
-                float(camera.pixel_size(1.0)), int(camera.fov_deg is not None), reach],
-                outputs=[buffers.face, buffers.depth, buffers.normal, buffers.uv, buffers.position])
+            lens = [float(camera.pixel_size(1.0)), int(camera.fov_deg is not None)]
+            tiles = wp.zeros((-(-camera.height // _TILE), -(-camera.width // _TILE)), dtype=wp.int32)
+            wp.launch(_garment_tiles, dim=len(surface.faces), inputs=[garment[0], corners[0], *vec, *lens, camera.width,
+                                                                      camera.height], outputs=[tiles])
+            wp.launch(_render_view, dim=shape, inputs=[caster.mesh_id, len(surface.faces), garment[0], corners[0], garment[1],
+                                                       corners[1], *vec, *lens, reach, tiles],
+                      outputs=[buffers.face, buffers.depth, buffers.normal, buffers.uv, buffers.position])
             renders.append(ViewRender(camera=camera, buffers=buffers, surface=surface, device=caster.device))
     return renders
+
+
+@wp.kernel
+def _garment_tiles(vertices: wp.array(dtype=wp.vec3), faces: wp.array(dtype=wp.vec3i), position: wp.vec3, axis: wp.vec3,
+                   right: wp.vec3, up: wp.vec3, pixel_size: float, perspective: int, width: int, height: int,
+                   tiles: wp.array2d(dtype=wp.int32)):
+    """Mark the tiles under one garment triangle's image bounding box (a pixel of slack; every tile
+    when a corner lies behind a perspective eye): a ray outside them cannot hit the garment, since
+    a triangle's image (orthographic, or perspective in front of the eye) lies inside that box."""
+    f = wp.tid()
+    corners = faces[f]
+    lo = wp.vec2(1.0e30, 1.0e30)
+    hi = wp.vec2(-1.0e30, -1.0e30)
+    behind = int(0)  # a typed local, so Warp lets the loop set it
+    for k in range(3):
+        rel = vertices[corners[k]] - position
+        depth = wp.dot(rel, axis)
+        scale = pixel_size
+        if perspective != 0:
+            scale = pixel_size * depth
+            if depth <= 1.0e-6:
+                behind = 1
+        if scale > 0.0:
+            p = wp.vec2(wp.dot(rel, right) / scale + 0.5 * float(width) - 0.5,
+                        0.5 * float(height) - 0.5 - wp.dot(rel, up) / scale)
+            lo = wp.min(lo, p)
+            hi = wp.max(hi, p)
+    c0 = int(0)
+    r0 = int(0)
+    c1 = width - 1
+    r1 = height - 1
+    if behind == 0:
+        c0 = wp.max(int(wp.floor(lo[0])) - 1, 0)
+        r0 = wp.max(int(wp.floor(lo[1])) - 1, 0)
+        c1 = wp.min(int(wp.ceil(hi[0])) + 1, width - 1)
+        r1 = wp.min(int(wp.ceil(hi[1])) + 1, height - 1)
+    for tile_row in range(r0 / _TILE, r1 / _TILE + 1):
+        for tile_col in range(c0 / _TILE, c1 / _TILE + 1):
+            tiles[tile_row, tile_col] = 1
+
+
+@wp.func
+def _no_garment(row: int, col: int, face: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=wp.float32),
+                normal: wp.array2d(dtype=wp.vec3), st: wp.array2d(dtype=wp.vec2), point: wp.array2d(dtype=wp.vec3)):
+    face[row, col] = -1
+    depth[row, col] = wp.inf
+    normal[row, col] = wp.vec3(0.0)
+    st[row, col] = wp.vec2(0.0)
+    point[row, col] = wp.vec3(0.0)
 
 
 @wp.kernel
 def _render_view(mesh: wp.uint64, garment_faces: int, vertices: wp.array(dtype=wp.vec3), faces: wp.array(dtype=wp.vec3i),
                  uv: wp.array(dtype=wp.vec2), uv_faces: wp.array(dtype=wp.vec3i), position: wp.vec3, axis: wp.vec3,
                  right: wp.vec3, up: wp.vec3, pixel_size: float, perspective: int, max_distance: float,
-                 face: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=wp.float32), normal: wp.array2d(dtype=wp.vec3),
-                 st: wp.array2d(dtype=wp.vec2), point: wp.array2d(dtype=wp.vec3)):
+                 tiles: wp.array2d(dtype=wp.int32), face: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=wp.float32),
+                 normal: wp.array2d(dtype=wp.vec3), st: wp.array2d(dtype=wp.vec2), point: wp.array2d(dtype=wp.vec3)):
     """One pixel's nearest hit among garment and occluders (the garment's faces come first in the
-    BVH); a garment hit writes its face, axial depth, normal toward the camera, st and position."""
+    BVH); a garment hit writes its face, axial depth, normal toward the camera, st and position.
+    A pixel in a tile no garment triangle reaches (:func:`_garment_tiles`) casts nothing."""
     row, col = wp.tid()
+    if tiles[row / _TILE, col / _TILE] == 0:
+        _no_garment(row, col, face, depth, normal, st, point)
+        return
     origin, direction = camera_ray(position, axis, right, up, pixel_size, face.shape[1], face.shape[0], perspective,
                                    row, col)
     hit = wp.mesh_query_ray(mesh, origin, direction, max_distance)
@@ -266,11 +323,7 @@ def _render_view(mesh: wp.uint64, garment_faces: int, vertices: wp.array(dtype=w
         st[row, col] = w[0] * uv[texture[0]] + w[1] * uv[texture[1]] + w[2] * uv[texture[2]]
         point[row, col] = w[0] * vertices[corners[0]] + w[1] * vertices[corners[1]] + w[2] * vertices[corners[2]]
     else:
-        face[row, col] = -1
-        depth[row, col] = wp.inf
-        normal[row, col] = wp.vec3(0.0)
-        st[row, col] = wp.vec2(0.0)
-        point[row, col] = wp.vec3(0.0)
+        _no_garment(row, col, face, depth, normal, st, point)
 
 
 def garment_surface(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray, uv_faces: np.ndarray) -> SurfaceMesh:
