@@ -35,6 +35,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "export": ("tailor_warp.export.command", "write an avatar (body, garments, hair) as a glTF 2.0 binary (.glb)"),
     "gallery": ("tailor_warp.gallery.command", "write OUT/index.html: a static page of a batch's avatars, with 3D views"),
     "preview": ("tailor_warp.preview_command", "render the front/side/back preview sheet of an avatar folder (optionally at a drape time)"),
+    "package": ("tailor_warp.package_command", "write an avatar folder as one validating .usdz (UsdUtils)"),
 }
 
 

@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--texture-backend", choices=("procedural", "diffusers"), default="procedural",
                         help="garment textures: procedural fabrics (default, offline) or diffusers (needs --texture-model)")
     parser.add_argument("--texture-model", metavar="DIR", help="local SDXL + depth ControlNet folder for --texture-backend diffusers")
+    parser.add_argument("--usda", action="store_true",
+                        help="write every layer as text (.usda) instead of crate (.usdc); later commands keep the format")
     parser.add_argument("--json", action="store_true", help="print report.json's summary as JSON")
 
 
@@ -44,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         fit_iterations=args.iters, fit_samples=args.samples, sim_frames=args.frames, device=args.device,
         cache_dir=args.cache, force=args.force, previews=not args.no_previews, progress=not args.json,
         settle=not args.no_settle, hair_density=args.hair_density, texture_backend=args.texture_backend,
-        texture_model=args.texture_model,
+        texture_model=args.texture_model, layer_format="usda" if args.usda else "usdc",
     )
     summary = generate(args.prompt, args.out, seed=args.seed, settings=settings)
     if args.json:

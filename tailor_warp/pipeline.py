@@ -61,6 +61,7 @@ class GenerateSettings:
     force: bool = False
     previews: bool = True
     progress: bool = True
+    layer_format: str = "usdc"  # the layers with bulk data as crate (usdc) or text (usda); the root is always text
 
 
 def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
@@ -273,6 +274,8 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
                   settle_report: dict | None = None, hair=None, textures=None) -> dict[str, Any]:
     """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``."""
     from tailor_warp.body import write_avatar
+    from tailor_warp.sim.fabrics import fabric_named  # the preset the texture stage settled: its numbers go in the layer
+    from tailor_warp.usd.avatar import author_asset_info
     from tailor_warp.usd.drape import write_drape_layer
     from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.usd.stage import validation_errors
@@ -280,11 +283,12 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
     started = time.perf_counter()
     scratch = out_dir.with_name(f".{out_dir.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
-        avatar = write_avatar(scratch / "avatar.usda", body)
+        avatar = write_avatar(scratch / "avatar.usda", body, settings.layer_format)
+        author_asset_info(avatar, out_dir.name, spec.prompt, spec.to_dict())
         _write_textures(scratch, garments, textures)
         for garment_spec, garment in zip(spec.garments, garments):
             color = garment_spec.colors_rgb[0] if garment_spec.colors_rgb else None
-            write_garment_layer(avatar, garment, **({"color": color} if color else {}), **_fabric_of(garment, textures))
+            write_garment_layer(avatar, garment, **({"color": color} if color else {}), fabric=fabric_named(garment.fabric))
         if sim.positions:
             write_drape_layer(avatar, sim.positions, sim.vertex_strain, sim.fps)
         if hair is not None:
@@ -358,15 +362,6 @@ def _write_textures(folder: Path, garments, textures) -> None:
 
     for garment, texture in zip(garments, textures):
         write_textures(folder / GARMENT_DIR / "textures", garment_id(garment.name), texture.maps())
-
-
-def _fabric_of(garment, textures) -> dict[str, Any]:
-    """``write_garment_layer``'s fabric keyword: the simulation parameters of the fabric the texture stage settled."""
-    if not textures:
-        return {}
-    from tailor_warp.texture.stage import fabric_attributes
-
-    return {"fabric": fabric_attributes(garment.fabric)}
 
 
 def _replace_folder(new: Path, target: Path) -> None:

@@ -1,8 +1,8 @@
 """``tailor preview AVATAR [--time T] [-o DIR]``: the front/side/back sheet of any avatar folder.
 
 Everything drawn is read from the avatar's USD: the body, each garment's points (at time code
-``T`` when given, so a drape can be looked at frame by frame; else the default points, the
-delivered garment), the albedo texture each mesh's bound UsdPreviewSurface reads for its
+``T`` of its ``animation`` drape variant when given, so a drape can be looked at frame by frame;
+else the default ``settled`` variant, the delivered garment), the albedo texture each mesh's bound UsdPreviewSurface reads for its
 ``diffuseColor``, and the hair's render grooms when the avatar has a hair layer. Writes
 ``preview_front.png``, ``preview_side.png``, ``preview_back.png`` and ``preview_sheet.png``
 (:func:`tailor_warp.preview.render_previews`) into ``DIR`` (default: the avatar's ``previews/``).
@@ -57,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
     from tailor_warp.preview import SKIN, PreviewMesh, avatar_meshes, render_previews
     from tailor_warp.usd.avatar import avatar_file
     from tailor_warp.usd.body import BODY_PATH, read_body
-    from tailor_warp.usd.garment import GARMENTS_PATH, garment_id, read_garments
+    from tailor_warp.usd.drape import select_drape
+    from tailor_warp.usd.garment import ANIMATION, GARMENTS_PATH, garment_id, read_garments
     from tailor_warp.usd.hair import read_hair
     from tailor_warp.usd.stage import open_stage
 
@@ -73,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidParameterError(f"--time {args.time:g} is outside avatar {str(avatar)!r}'s time codes: "
                                         f"expected a time in [{start:g}, {end:g}] (the drape's frames)")
         time = Usd.TimeCode(args.time)
+        select_drape(stage, ANIMATION)  # the drape's frames are the garments' optional animation variant
+        prims = [stage.GetPrimAtPath(p.GetPath()) for p in prims]
         garments = [dataclasses.replace(g, vertices=np.asarray(UsdGeom.Mesh(p).GetPointsAttr().Get(time), dtype=np.float64))
                     for g, p in zip(garments, prims)]
     meshes = avatar_meshes(body, garments, garment_textures=[albedo_texture(p) for p in prims])

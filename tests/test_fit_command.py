@@ -20,14 +20,14 @@ def avatar(tmp_path_factory):
 def test_a_failed_fit_is_written_beside_the_avatar_and_keeps_its_earlier_layer(avatar, capsys):
     """A fit that passes is the avatar's layer; ten iterations cannot reach the targets, so the refit
     exits 3 with one line per failed measure and is written beside the avatar as
-    ``garments/tshirt.failed.usda``, while the avatar keeps the earlier garment and its report."""
+    ``garments/tshirt.failed.usdc``, while the avatar keeps the earlier garment and its report."""
     from tailor_warp.usd.garment import read_garments
     from tailor_warp.usd.stage import validation_errors
 
     base = ["fit", "--avatar", str(avatar), "--template", "tshirt", "--samples", "2000", "--no-settle"]
     assert main([*base, "--iters", "0"]) == 0  # the graded template, unfitted, clears the body
     (earlier,) = read_garments(avatar)
-    layer = avatar.parent / "garments" / "tshirt.usda"
+    layer = avatar.parent / "garments" / "tshirt.usdc"
     before = layer.read_bytes()
     report_path = avatar.parent / "report.json"
     passed = json.loads(report_path.read_text())["fit"]["tshirt"]
@@ -46,7 +46,7 @@ def test_a_failed_fit_is_written_beside_the_avatar_and_keeps_its_earlier_layer(a
     (garment,) = read_garments(avatar)
     np.testing.assert_array_equal(garment.vertices, earlier.vertices)
     (beside,) = read_garments(failure["layer"])
-    assert failure["layer"].endswith("tshirt.failed.usda") and len(beside.faces) == failure["faces"]
+    assert failure["layer"].endswith("tshirt.failed.usdc") and validation_errors(failure["layer"]) == [] and len(beside.faces) == failure["faces"]
     assert not np.allclose(beside.vertices, earlier.vertices) and np.isfinite(beside.vertices).all()
     assert validation_errors(avatar) == []
 

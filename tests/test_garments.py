@@ -253,17 +253,19 @@ def test_garment_layer_validates_and_reads_back(built, bodies, tmp_path):
     from pxr import Sdf
 
     from tailor_warp.body import write_avatar
+    from tailor_warp.sim.fabrics import fabric_named
     from tailor_warp.usd.garment import read_garments, write_garment_layer
     from tailor_warp.usd import validation_errors
 
     avatar = write_avatar(tmp_path, bodies["average"])
     shirt, trousers = built("tshirt"), built("trousers")
-    layers = [write_garment_layer(avatar, g, fabric={"density": 0.15}) for g in (shirt, trousers)]
+    layers = [write_garment_layer(avatar, g, fabric=fabric_named(g.fabric)) for g in (shirt, trousers)]
     for layer in layers:
         assert validation_errors(layer) == []
     assert validation_errors(avatar) == []
     root = Sdf.Layer.FindOrOpen(str(avatar))
-    assert list(root.subLayerPaths)[-2:] == ["./garments/tshirt.usda", "./garments/trousers.usda"]
+    payloads = [root.GetPrimAtPath(f"/Avatar/Garments/{n}").payloadList.explicitItems[0].assetPath for n in ("tshirt", "trousers")]
+    assert payloads == ["./garments/tshirt.usdc", "./garments/trousers.usdc"]  # crate layers, brought in as payloads
     back = {g.name: g for g in read_garments(avatar)}
     assert set(back) == {"tshirt", "trousers"}
     for original in (shirt, trousers):
@@ -294,7 +296,7 @@ def test_cli_lists_and_builds_templates(bodies, tmp_path):
     avatar = write_avatar(tmp_path, bodies["child"])
     result = _tailor("templates", "build", "skirt_pencil", "--avatar", str(avatar), "--param", "length=knee")
     assert result.returncode == 0, result.stderr
-    assert validation_errors(tmp_path / "garments" / "skirt_pencil.usda") == []
+    assert validation_errors(tmp_path / "garments" / "skirt_pencil.usdc") == []
     bad = _tailor("templates", "build", "skirt_pencil", "--avatar", str(avatar), "--param", "flare=nan")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
 

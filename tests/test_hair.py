@@ -193,7 +193,8 @@ def test_hair_layer_validates_and_follows_the_basis_curves_rules(avatar_with_hai
     assert validation_errors(avatar_with_hair) == []
     assert validation_errors(avatar_with_hair.parent / "hair.usdc") == []
     stage = Usd.Stage.Open(str(avatar_with_hair))
-    assert "./hair.usdc" in list(stage.GetRootLayer().subLayerPaths)
+    payload = stage.GetRootLayer().GetPrimAtPath(HAIR_PATH).payloadList.explicitItems[0]
+    assert payload.assetPath == "./hair.usdc"  # crate, brought in as a payload
     for groom in long_hair_on_shirt.grooms:
         curves = UsdGeom.BasisCurves(stage.GetPrimAtPath(f"{HAIR_PATH}/{groom.name}"))
         assert (curves.GetTypeAttr().Get(), curves.GetBasisAttr().Get(), curves.GetWrapAttr().Get()) == ("cubic", "catmullRom", "pinned")
@@ -210,7 +211,7 @@ def test_hair_layer_validates_and_follows_the_basis_curves_rules(avatar_with_hai
             primvar = primvars.GetPrimvar(name)
             assert primvar.GetInterpolation() == "uniform" and len(primvar.Get()) == len(counts)
         binding = UsdSkel.BindingAPI(curves.GetPrim())
-        assert binding.GetSkeletonRel().GetTargets() == [SKELETON_PATH]
+        assert binding.GetInheritedSkeleton().GetPath() == SKELETON_PATH  # bound on /Avatar, inherited
         assert binding.GetJointIndicesPrimvar().GetInterpolation() == "constant"
 
 

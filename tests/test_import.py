@@ -179,7 +179,7 @@ def test_generate_wears_a_library_garment(body, tmp_path):
     settings = GenerateSettings(libraries=(str(library),), cache_dir=str(tmp_path / "cache"), fit_iterations=5,
                                 fit_samples=2000, sim_frames=55, settle=False, previews=False, progress=False)
     summary = generate(spec, tmp_path / "out", settings=settings)
-    layer = tmp_path / "out" / "garments" / "my_tube.usda"
+    layer = tmp_path / "out" / "garments" / "my_tube.usdc"
     assert layer.exists()
     assert list(summary["fit"]) == ["my_tube"] and summary["fit"]["my_tube"]["template"] == "my_tube"
     assert validation_errors(str(tmp_path / "out" / "avatar.usda")) == []

@@ -98,7 +98,7 @@ def test_flattening_recovers_the_pattern_that_sews_the_shape():
 def test_pattern_is_stored_in_the_garment_layer_and_read_back(tmp_path):
     from pxr import Usd, UsdGeom
 
-    from tailor_warp.usd.garment import garment_stage
+    from tailor_warp.usd.garment import FITTED, garment_stage, shape_in_variant
     from tailor_warp.usd.materials import write_albedo_png
     from tailor_warp.usd.pattern import PATTERN_PRIMVAR, read_pattern
     from tailor_warp.usd.stage import save_stage, validation_errors
@@ -116,8 +116,9 @@ def test_pattern_is_stored_in_the_garment_layer_and_read_back(tmp_path):
     # USD's own flattening of the indexed primvar gives every corner its pattern point
     corners = np.asarray(primvar.ComputeFlattened())
     assert np.allclose(corners, g.pattern_uv[g.uv_faces.ravel()], atol=1e-7)
-    pattern, fitted = read_pattern(prim)
-    assert np.allclose(pattern, g.pattern_uv, atol=1e-7) and np.allclose(fitted, g.fitted_vertices, atol=1e-6)
+    assert np.allclose(read_pattern(prim), g.pattern_uv, atol=1e-7)
+    # the fitted shape is the garment's "fitted" drape variant
+    assert np.allclose(shape_in_variant(stage, prim, FITTED), g.fitted_vertices, atol=1e-6)
     seams = np.asarray(prim.GetAttribute("tailor:seamIndices").Get()).reshape(-1, 4)
     assert len(seams) == 2 * NV
     assert list(prim.GetAttribute("tailor:patternOutlineSizes").Get()) == [2 * (NU + NV)] * 2

@@ -18,7 +18,7 @@ from tailor_warp.cli import main
 from tailor_warp.errors import TailorError
 from tailor_warp.pipeline import GenerateSettings, generate
 from tailor_warp.spec import AvatarSpec, BodySpec, GarmentSpec
-from tailor_warp.usd.stage import validation_errors
+from tailor_warp.usd.stage import listed_layers, validation_errors
 
 QUICK = dict(fit_iterations=5, fit_samples=2000, sim_frames=55, settle=False, previews=False, progress=False)
 
@@ -48,7 +48,7 @@ def first(tmp_path_factory, cache_dir):
 
 def test_layout_follows_the_design(first):
     out, summary = first
-    for rel in ("avatar.usda", "body.usda", "drape.usdc", "hair.usdc", "garments/tshirt.usda", "garments/trousers.usda",
+    for rel in ("avatar.usda", "body.usdc", "drape.usdc", "hair.usdc", "garments/tshirt.usdc", "garments/trousers.usdc",
                 "garments/textures/tshirt_albedo.png", "garments/textures/trousers_normal.png",
                 "textures/body_albedo.png", "report.json"):
         assert (out / rel).is_file(), rel
@@ -60,9 +60,9 @@ def test_stage_validates_and_composes_every_layer_under_avatar(first):
     out, _ = first
     assert validation_errors(out / "avatar.usda") == []
     root = Sdf.Layer.FindOrOpen(str(out / "avatar.usda"))
-    layers = list(root.subLayerPaths)
-    assert layers[0].endswith("drape.usdc"), "the drape must be the strongest sublayer"
-    assert {os.path.basename(p) for p in layers} == {"drape.usdc", "body.usda", "tshirt.usda", "trousers.usda", "hair.usdc"}
+    assert list(root.subLayerPaths) == ["./body.usdc"]  # garments and hair are payloads, the drape their variant
+    assert {os.path.basename(p) for p in listed_layers(out / "avatar.usda")} == {"body.usdc", "tshirt.usdc", "trousers.usdc",
+                                                                               "hair.usdc"}
     stage = Usd.Stage.Open(str(out / "avatar.usda"))
     assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y
     for path in ("/Avatar/Skeleton", "/Avatar/Body", "/Avatar/Garments/tshirt", "/Avatar/Garments/trousers", "/Avatar/Hair"):

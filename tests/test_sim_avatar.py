@@ -76,7 +76,8 @@ def avatar(outfits, tmp_path_factory):
 def test_drape_layer_validates_and_plays_back_the_frames(avatar):
     from pxr import Sdf, Usd, UsdGeom
 
-    from tailor_warp.usd.drape import STRAIN_PRIMVAR
+    from tailor_warp.usd.drape import STRAIN_PRIMVAR, select_drape
+    from tailor_warp.usd.garment import ANIMATION, read_garments
     from tailor_warp.usd.stage import validation_errors
 
     short = DrapeSettings(frames=8, gravity_ramp_frames=2, min_full_gravity_frames=2, settle_frames=2, verify_frames=2,
@@ -85,13 +86,23 @@ def test_drape_layer_validates_and_plays_back_the_frames(avatar):
     drape = avatar.parent / "drape.usdc"
     assert validation_errors(drape) == [] and validation_errors(avatar) == []
     root = Sdf.Layer.FindOrOpen(str(avatar))
-    assert root.subLayerPaths[0] == "./drape.usdc"  # strongest
+    assert "./drape.usdc" not in root.subLayerPaths  # an optional variant, not an opinion over the delivered garment
     stage = Usd.Stage.Open(str(avatar))
     assert (stage.GetStartTimeCode(), stage.GetEndTimeCode(), stage.GetTimeCodesPerSecond()) == (0, 8, 60)
     (name, frames), = result.positions.items()
     mesh = UsdGeom.Mesh(stage.GetPrimAtPath(f"/Avatar/Garments/{name}"))
-    for t in (0, 3, 8):
-        assert np.array_equal(np.asarray(mesh.GetPointsAttr().Get(t)), frames[t])
+    assert not mesh.GetPointsAttr().GetTimeSamples()  # the default variant is the settled garment, unanimated
+    select_drape(stage, ANIMATION)
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath(f"/Avatar/Garments/{name}"))
+    samples = mesh.GetPointsAttr().GetTimeSamples()
+    assert samples[0] == 0 and samples[-1] == 8 and np.diff(samples).max() <= 60 / 12  # thinned to 12 a second
+    for t in samples:
+        assert np.array_equal(np.asarray(mesh.GetPointsAttr().Get(t)), frames[int(t)])
+    lo, hi = max(s for s in samples if s <= 3), min(s for s in samples if s >= 3)  # USD interpolates linearly between
+    expected = frames[int(lo)] + (frames[int(hi)] - frames[int(lo)]) * ((3 - lo) / (hi - lo) if hi > lo else 0.0)
+    assert np.allclose(np.asarray(mesh.GetPointsAttr().Get(3)), expected, atol=1e-6)
+    assert validation_errors(stage) == []
+    assert len(read_garments(avatar)[0].vertices) == frames.shape[1]
     assert not np.array_equal(frames[8], frames[0])  # it did move, so playback shows something
     strain = np.asarray(UsdGeom.PrimvarsAPI(mesh).GetPrimvar(STRAIN_PRIMVAR).Get())
     assert strain.shape == (frames.shape[1],) and np.allclose(strain, result.vertex_strain[name], atol=1e-6)

@@ -221,7 +221,7 @@ def test_symmetric_prints_mirror_under_x_to_minus_x(outfit):
 def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
     from tailor_warp.body import write_avatar
     from tailor_warp.cli import main
-    from tailor_warp.usd.garment import write_garment_layer
+    from tailor_warp.usd.garment import material_path, write_garment_layer
     from tailor_warp.usd.stage import validation_errors
 
     body, garment = outfit
@@ -233,7 +233,7 @@ def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
         assert (textures / f"tshirt_{name}.png").is_file(), name
     assert validation_errors(avatar) == []
     stage = Usd.Stage.Open(str(avatar))
-    surface = UsdShade.Shader(stage.GetPrimAtPath("/Avatar/Looks/Garment_tshirt/Surface"))
+    surface = UsdShade.Shader(stage.GetPrimAtPath(f"{material_path('tshirt')}/Surface"))
 
     def source(input_name: str) -> UsdShade.Shader:
         connected = surface.GetInput(input_name).GetConnectedSources()[0][0]
@@ -246,7 +246,7 @@ def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
     assert source("roughness").GetInput("file").Get().path.endswith("tshirt_roughness.png")
     assert source("diffuseColor").GetInput("sourceColorSpace").Get() == "sRGB"
     prim = stage.GetPrimAtPath("/Avatar/Garments/tshirt")
-    assert prim.GetAttribute("tailor:density").Get() == pytest.approx(0.14)  # the cotton preset's
+    assert prim.GetAttribute("tailor:physics:arealDensity").Get() == pytest.approx(0.14)  # the cotton preset's
     albedo = np.asarray(oiio.ImageBuf(str(textures / "tshirt_albedo.png")).get_pixels(oiio.FLOAT))
     assert albedo.shape == (256, 256, 3)  # --size
     red = np.array([0.85, 0.1, 0.1])

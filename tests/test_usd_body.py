@@ -10,7 +10,7 @@ from tailor_warp.body import arms_down_pose, build_body, pose_body, pose_skeleto
 from tailor_warp.body.posing import rest_local
 from tailor_warp.spec import BodySpec
 from tailor_warp.usd.body import BODY_PATH, REST_ANIMATION_PATH, SKELETON_PATH
-from tailor_warp.usd.stage import validation_errors
+from tailor_warp.usd.stage import listed_layers, validation_errors
 
 CONTRASTING = {
     "child": BodySpec(age_years=7),
@@ -30,7 +30,9 @@ def avatars(tmp_path_factory):
 def test_avatar_passes_usd_validation(avatars, name):
     _, path = avatars[name]
     assert validation_errors(path) == []
-    assert validation_errors(path.parent / "body.usda") == []  # the layer stands on its own too
+    (body_layer,) = listed_layers(path)
+    assert body_layer.suffix == ".usdc"  # crate by default
+    assert validation_errors(body_layer) == []  # the layer stands on its own too
 
 
 def test_avatar_layout_and_metadata(avatars):
@@ -39,7 +41,7 @@ def test_avatar_layout_and_metadata(avatars):
     assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y and UsdGeom.GetStageMetersPerUnit(stage) == 1.0
     root = stage.GetDefaultPrim()
     assert root.GetPath() == "/Avatar" and root.IsA(UsdSkel.Root) and Usd.ModelAPI(root).GetKind() == "component"
-    assert list(stage.GetRootLayer().subLayerPaths) == ["./body.usda"]
+    assert list(stage.GetRootLayer().subLayerPaths) == ["./body.usdc"]
     skel = UsdSkel.Skeleton(stage.GetPrimAtPath(SKELETON_PATH))
     joints = skel.GetJointsAttr().Get()
     assert UsdSkel.Topology(joints).Validate()[0]

@@ -6,9 +6,10 @@ import pytest
 from pxr import Sdf, Usd, UsdPhysics
 
 from tailor_warp.body import write_avatar
+from tailor_warp.sim.fabrics import fabric_named
 from tailor_warp.usd.body import BODY_PATH
 from tailor_warp.usd.garment import GARMENTS_PATH, garment_id, write_garment_layer
-from tailor_warp.usd.stage import validation_errors
+from tailor_warp.usd.stage import listed_layers, validation_errors
 
 # The presets' values restated from the fabric literature quoted in tailor_warp/sim/fabrics.py (shirting cotton:
 # 140 g/m^2, KES bending rigidity B ~ 0.1 gf cm^2/cm = 9.8e-6 N m, shear rigidity ~ 1.5 gf/(cm deg) = 84 N/m per
@@ -20,13 +21,13 @@ COTTON_SI = {"arealDensity": 0.14, "bendStiffness": 1.0e-5, "shearStiffness": 85
 def avatar(tmp_path_factory, default_tshirt):
     body, shirt = default_tshirt
     path = write_avatar(tmp_path_factory.mktemp("physics") / "avatar", body)
-    write_garment_layer(path, shirt)
+    write_garment_layer(path, shirt, fabric=fabric_named(shirt.fabric))
     return shirt, path
 
 
 def test_every_layer_states_kilograms_per_unit(avatar):
     _, path = avatar
-    layers = [path, path.parent / "body.usda", *sorted((path.parent / "garments").glob("*.usda"))]
+    layers = [path, *listed_layers(path)]
     assert len(layers) == 3
     for layer in layers:
         stage = Usd.Stage.Open(str(layer))

@@ -1,20 +1,27 @@
-"""Garment layers (``garments/<id>.usda``) and reading ``Garment``s back from an avatar.
+"""Garment layers (``garments/<id>.usdc``) and reading ``Garment``s back from an avatar.
 
 Layout of one layer, under the same ``/Avatar`` SkelRoot as the body:
 
-- ``/Avatar/Garments/<id>``: the Mesh (points, triangles, vertex normals, face-varying ``st``
-  laid out as the flat pattern), skinned to ``/Avatar/Skeleton`` (SkelBindingAPI: joint indices
-  and weights, identity ``geomBindTransform``), bound to ``/Avatar/Looks/Garment_<id>``.
+- ``/Avatar/Garments/<id>``: the Mesh (triangles, face-varying ``st`` laid out as the flat
+  pattern), skinned (joint indices and weights, identity ``geomBindTransform``) to the skeleton
+  that ``/Avatar`` binds (``skel:skeleton`` is inherited, see :mod:`tailor_warp.usd.skinned`), bound
+  to its own material ``<id>/Looks/Fabric``, and one ``UsdGeom.Subset`` per sewing panel (family
+  ``panel``, element type face, a partition: every face in exactly one panel).
+- The variant set ``drape`` holds the shape (points, extent, vertex normals): ``settled`` (the
+  default: the garment as it hangs after the settle, what is delivered), ``fitted`` (the fit's
+  shape before the settle) and, once simcheck has draped it, ``animation`` (the drape's time
+  samples, :mod:`tailor_warp.usd.drape`). No shape is authored outside the variants: a local
+  opinion would win over every variant.
 - Simulation and pipeline data USD has no schema for, as ``tailor:`` attributes on the Mesh:
-  ``tailor:fabric`` (token) and optional ``tailor:density`` (kg/m²), ``tailor:stretchStiffness``,
-  ``tailor:bendStiffness``; the fabric preset's numbers in SI units as ``tailor:physics:*`` and
-  ``UsdPhysics.MassAPI`` density (:mod:`tailor_warp.usd.physics`); the template, category, design
-  (JSON), panel names and the panel of
-  every face, the labelled boundary loops and the mirror map, so :func:`read_garments` rebuilds
-  every ``Garment`` from the files alone.
+  ``tailor:fabric`` (the preset's name, a token); when the writer is given the preset, its
+  numbers in SI units as ``tailor:physics:*`` and ``UsdPhysics.MassAPI`` density
+  (:mod:`tailor_warp.usd.physics`); the template, category, design
+  (JSON), panel names (in the order of the panel subsets), the labelled boundary loops and the
+  mirror map, so :func:`read_garments` rebuilds every ``Garment`` from the files alone.
 
-The layer names the skeleton it binds to but does not define it; on its own it still validates
-(the relationship target lies in the body layer, which the avatar composes).
+Everything the garment's prim needs lies under it, so the avatar brings it in as a payload
+(``avatar.usda`` reads it only when loaded), and the layer sublayers the body layer, so opened
+alone it composes its skeleton and validates with no dangling target.
 """
 
 from __future__ import annotations
@@ -24,21 +31,35 @@ import re
 from pathlib import Path
 
 import numpy as np
-from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from tailor_warp.atomic import ensure_writable_dir
-from tailor_warp.errors import InputFileError, InvalidParameterError
+from tailor_warp.errors import InputFileError
 from tailor_warp.types import Garment
-from tailor_warp.usd.body import SKELETON_PATH, vertex_normals
 from tailor_warp.usd.materials import bind_material, define_preview_material, existing_maps, write_albedo_png
 from tailor_warp.usd.pattern import author_pattern, read_pattern
 from tailor_warp.usd.physics import author_fabric
-from tailor_warp.usd.stage import AVATAR_PATH, add_sublayer, new_layer_stage, open_stage, save_stage, tailor_attribute
+from tailor_warp.usd.skinned import author_shape, bind_skeleton, define_skinned_mesh, read_skin
+from tailor_warp.usd.stage import (
+    AVATAR_PATH,
+    add_payload,
+    export_with_sublayers,
+    layer_file,
+    new_layer_stage,
+    open_stage,
+    sublayer_named,
+    tailor_attribute,
+    update_extents_hint,
+)
 
 GARMENTS_PATH = f"{AVATAR_PATH}/Garments"
 GARMENT_DIR = "garments"
 DEFAULT_COLOR = (0.62, 0.64, 0.68)
 FABRIC_ROUGHNESS = 0.8
+DRAPE_VARIANT_SET = "drape"
+SETTLED, ANIMATION, FITTED = "settled", "animation", "fitted"
+PANEL_FAMILY = "panel"
+BODY_STEM = "body"  # the body layer's file name without its suffix (usd.avatar writes it)
 
 
 def garment_id(name: str) -> str:
@@ -49,51 +70,61 @@ def garment_id(name: str) -> str:
     return ident
 
 
-def garment_stage(garment: Garment, albedo_rel_path: str, fabric: dict[str, float] | None = None,
-                  maps: dict[str, str] | None = None) -> Usd.Stage:
-    """The garment layer as an in-memory stage; ``maps`` wires more textures (see ``usd.materials.existing_maps``)."""
-    ident = garment_id(garment.name)
+def garment_path(name: str) -> str:
+    """The prim path of the garment called ``name``."""
+    return f"{GARMENTS_PATH}/{garment_id(name)}"
+
+
+def material_path(name: str) -> str:
+    """The prim path of the garment's material (under the garment, so its payload carries it)."""
+    return f"{garment_path(name)}/Looks/Fabric"
+
+
+def garment_stage(garment: Garment, albedo_rel_path: str, fabric=None, maps: dict[str, str] | None = None) -> Usd.Stage:
+    """The garment layer as an in-memory stage; ``fabric`` is the preset (``tailor_warp.sim.fabrics.Fabric``)
+    whose numbers go on the mesh, ``maps`` wires more textures (see ``usd.materials.existing_maps``)."""
     stage = new_layer_stage()
     root = UsdSkel.Root.Define(stage, AVATAR_PATH)
     Usd.ModelAPI(root).SetKind(Kind.Tokens.component)
+    bind_skeleton(root.GetPrim())
     UsdGeom.Scope.Define(stage, GARMENTS_PATH)
 
-    mesh = UsdGeom.Mesh.Define(stage, f"{GARMENTS_PATH}/{ident}")
-    points = np.asarray(garment.vertices, dtype=np.float32)
     faces = np.asarray(garment.faces, dtype=np.int32)
-    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(points))
-    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(faces), 3, dtype=np.int32)))
-    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.reshape(-1)))
-    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh = define_skinned_mesh(stage, garment_path(garment.name), faces, garment.skin_joints, garment.skin_weights,
+                               uv=garment.uv, uv_faces=garment.uv_faces)
     mesh.CreateDoubleSidedAttr(True)  # cloth is seen from both sides
-    normals = vertex_normals(np.asarray(garment.vertices, dtype=np.float64), faces).astype(np.float32)
-    mesh.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(normals))
-    mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
-    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*points.min(axis=0).tolist()), Gf.Vec3f(*points.max(axis=0).tolist())]))
-    st = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
-    st.Set(Vt.Vec2fArray.FromNumpy(np.asarray(garment.uv, dtype=np.float32)))
-    st.SetIndices(Vt.IntArray.FromNumpy(np.asarray(garment.uv_faces, dtype=np.int32).reshape(-1)))
+    shapes = {SETTLED: garment.vertices, FITTED: garment.fitted_vertices}
+    variants = mesh.GetPrim().GetVariantSets().AddVariantSet(DRAPE_VARIANT_SET)
+    for name, vertices in shapes.items():
+        if vertices is None:
+            continue
+        variants.AddVariant(name)
+        variants.SetVariantSelection(name)
+        with variants.GetVariantEditContext():
+            author_shape(mesh, vertices, faces)
+    variants.SetVariantSelection(SETTLED)
+    _define_panels(mesh, garment)
 
-    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
-    binding.CreateSkeletonRel().SetTargets([Sdf.Path(SKELETON_PATH)])
-    influences = garment.skin_joints.shape[1]
-    binding.CreateJointIndicesPrimvar(False, influences).Set(Vt.IntArray.FromNumpy(garment.skin_joints.reshape(-1).astype(np.int32)))
-    binding.CreateJointWeightsPrimvar(False, influences).Set(Vt.FloatArray.FromNumpy(garment.skin_weights.reshape(-1).astype(np.float32)))
-    binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1.0))
-
-    material = define_preview_material(stage, f"{AVATAR_PATH}/Looks/Garment_{ident}", albedo_rel_path, roughness=FABRIC_ROUGHNESS,
+    UsdGeom.Scope.Define(stage, material_path(garment.name).rsplit("/", 1)[0])
+    material = define_preview_material(stage, material_path(garment.name), albedo_rel_path, roughness=FABRIC_ROUGHNESS,
                                        **(maps or {}))
     bind_material(mesh.GetPrim(), material)
-    _author_garment_data(mesh.GetPrim(), garment, fabric or {})
-    author_fabric(mesh.GetPrim(), garment.fabric)  # the preset's SI numbers and UsdPhysics density (usd.physics)
+    _author_garment_data(mesh.GetPrim(), garment)
+    if fabric is not None:
+        author_fabric(mesh.GetPrim(), fabric)  # the preset's SI numbers and UsdPhysics density (usd.physics)
     author_pattern(mesh.GetPrim(), garment)
     return stage
 
 
-FABRIC_ATTRIBUTES = {"density": "density", "stretch_stiffness": "stretchStiffness", "bend_stiffness": "bendStiffness"}
+def _define_panels(mesh: UsdGeom.Mesh, garment: Garment) -> None:
+    """One face subset per panel, in the order of ``garment.panels`` (a partition of the faces)."""
+    for p, panel in enumerate(garment.panels):
+        indices = np.flatnonzero(garment.panel_of_face == p).astype(np.int32)
+        UsdGeom.Subset.CreateGeomSubset(mesh, garment_id(panel), UsdGeom.Tokens.face, Vt.IntArray.FromNumpy(indices),
+                                        PANEL_FAMILY, UsdGeom.Tokens.partition)
 
 
-def _author_garment_data(prim: Usd.Prim, garment: Garment, fabric: dict[str, float]) -> None:
+def _author_garment_data(prim: Usd.Prim, garment: Garment) -> None:
     def attr(name: str, type_name, value) -> None:
         prim.CreateAttribute(f"tailor:{name}", type_name, custom=True).Set(value)
 
@@ -101,13 +132,8 @@ def _author_garment_data(prim: Usd.Prim, garment: Garment, fabric: dict[str, flo
     attr("template", Sdf.ValueTypeNames.String, garment.template)
     attr("category", Sdf.ValueTypeNames.Token, garment.category)
     attr("fabric", Sdf.ValueTypeNames.Token, garment.fabric)
-    for key, value in fabric.items():
-        if key not in FABRIC_ATTRIBUTES:
-            raise InvalidParameterError(f"fabric parameter {key!r} is unknown: expected {', '.join(FABRIC_ATTRIBUTES)}")
-        attr(FABRIC_ATTRIBUTES[key], Sdf.ValueTypeNames.Double, float(value))
     attr("design", Sdf.ValueTypeNames.String, json.dumps(garment.design, sort_keys=True))
     attr("panels", Sdf.ValueTypeNames.StringArray, list(garment.panels))
-    attr("panelOfFace", Sdf.ValueTypeNames.IntArray, Vt.IntArray.FromNumpy(garment.panel_of_face.astype(np.int32)))
     labels, sizes, loops = [], [], []
     for label, label_loops in garment.boundaries.items():
         for loop in label_loops:
@@ -122,12 +148,13 @@ def _author_garment_data(prim: Usd.Prim, garment: Garment, fabric: dict[str, flo
 
 
 def write_garment_layer(avatar_usda: Path | str, garment: Garment, color: tuple[float, float, float] = DEFAULT_COLOR,
-                        fabric: dict[str, float] | None = None) -> Path:
-    """Write ``garments/<id>.usda`` (and a plain albedo texture) beside ``avatar_usda`` and add it
-    to the avatar's sublayers; returns the layer's path.
+                        fabric=None) -> Path:
+    """Write ``garments/<id>.usdc`` (``.usda`` for a text avatar) and a plain albedo texture beside
+    ``avatar_usda``, and bring the garment into the avatar as a payload; returns the layer's path.
 
-    ``fabric`` may give ``density`` (kg/m²), ``stretch_stiffness`` and ``bend_stiffness`` for
-    simulation. Writing the same garment name again replaces its layer.
+    ``fabric`` is the garment's fabric preset (``tailor_warp.sim.fabrics.fabric_named(garment.fabric)``),
+    whose SI numbers a simulator reads from the layer; None writes none. Writing the same garment
+    name again replaces its layer.
     """
     avatar = Path(avatar_usda)
     if not avatar.is_file():
@@ -140,8 +167,11 @@ def write_garment_layer(avatar_usda: Path | str, garment: Garment, color: tuple[
     if not texture.exists():  # the texture stage may already have painted one: keep it
         write_albedo_png(texture, np.broadcast_to(np.asarray(color, dtype=np.float32), (4, 4, 3)))
     maps = existing_maps(folder / "textures", ident)  # normal and roughness maps the texture stage wrote
-    layer = save_stage(garment_stage(garment, f"./{texture_rel}", fabric, maps), folder / f"{ident}.usda")
-    add_sublayer(avatar, f"./{GARMENT_DIR}/{ident}.usda")
+    layer_name = layer_file(avatar, ident)
+    layer = export_with_sublayers(garment_stage(garment, f"./{texture_rel}", fabric, maps), folder / layer_name,
+                                  [f"../{name}" for name in sublayer_named(avatar, BODY_STEM)])
+    add_payload(avatar, garment_path(garment.name), f"./{GARMENT_DIR}/{layer_name}")
+    update_extents_hint(avatar)
     return layer
 
 
@@ -151,10 +181,26 @@ def read_garments(avatar_usda: Path | str) -> list[Garment]:
     scope = stage.GetPrimAtPath(GARMENTS_PATH)
     if not scope:
         return []
-    return [_read_garment(prim, avatar_usda) for prim in scope.GetChildren() if prim.IsA(UsdGeom.Mesh)]
+    return [_read_garment(stage, prim, avatar_usda) for prim in scope.GetChildren() if prim.IsA(UsdGeom.Mesh)]
 
 
-def _read_garment(prim: Usd.Prim, source) -> Garment:
+def shape_in_variant(stage: Usd.Stage, prim: Usd.Prim, variant: str) -> np.ndarray | None:
+    """The (V, 3) points ``prim`` has in its ``drape`` variant ``variant`` (at the default time); None where it has no such variant.
+
+    The selection is made in the stage's session layer and cleared after, so no file changes.
+    """
+    variants = prim.GetVariantSet(DRAPE_VARIANT_SET)
+    if variant not in variants.GetVariantNames():
+        return None
+    path = prim.GetPath()
+    with Usd.EditContext(stage, stage.GetSessionLayer()):
+        variants.SetVariantSelection(variant)
+        points = stage.GetPrimAtPath(path).GetAttribute("points").Get()
+        variants.ClearVariantSelection()
+    return None if points is None else np.asarray(points, dtype=np.float64)
+
+
+def _read_garment(stage: Usd.Stage, prim: Usd.Prim, source) -> Garment:
     def get(name: str):
         return tailor_attribute(prim, name, source, "rebuild it with 'tailor templates build'")
 
@@ -163,31 +209,40 @@ def _read_garment(prim: Usd.Prim, source) -> Garment:
     if (counts != 3).any():
         raise InputFileError(f"USD file {str(source)!r}: {prim.GetPath()} is not a triangle mesh")
     st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
-    binding = UsdSkel.BindingAPI(prim)
-    joints_pv, weights_pv = binding.GetJointIndicesPrimvar(), binding.GetJointWeightsPrimvar()
-    k = joints_pv.GetElementSize()
+    skin_joints, skin_weights = read_skin(prim)
+    panels = list(get("panels"))
+    subsets = UsdGeom.Subset.GetGeomSubsets(mesh, UsdGeom.Tokens.face, PANEL_FAMILY)
+    if len(subsets) != len(panels):
+        raise InputFileError(f"USD file {str(source)!r}: {prim.GetPath()} has {len(subsets)} panel subsets for "
+                             f"{len(panels)} panels; rebuild it with 'tailor templates build'")
+    panel_of_face = np.full(len(counts), -1, dtype=np.int32)
+    for p, subset in enumerate(subsets):
+        panel_of_face[np.asarray(subset.GetIndicesAttr().Get(), dtype=np.int64)] = p
+    vertices = shape_in_variant(stage, prim, SETTLED)
+    if vertices is None:
+        raise InputFileError(f"USD file {str(source)!r}: {prim.GetPath()} has no settled shape; rebuild it with 'tailor templates build'")
     sizes = np.asarray(get("boundarySizes"), dtype=np.int64)
     flat = np.asarray(get("boundaryVertices"), dtype=np.int32)
     boundaries: dict[str, list[np.ndarray]] = {}
     for label, chunk in zip(get("boundaryLabels"), np.split(flat, np.cumsum(sizes)[:-1]) if len(sizes) else []):
         boundaries.setdefault(label, []).append(chunk)
-    pattern_uv, fitted_vertices = read_pattern(prim)
+    pattern_uv = read_pattern(prim)
     return Garment(
         name=str(get("name")),
         template=str(get("template")),
         category=str(get("category")),
-        vertices=np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64),
+        vertices=vertices,
         faces=np.asarray(mesh.GetFaceVertexIndicesAttr().Get(), dtype=np.int32).reshape(-1, 3),
         uv=np.asarray(st.Get(), dtype=np.float32),
         uv_faces=np.asarray(st.GetIndices(), dtype=np.int32).reshape(-1, 3),
-        panels=list(get("panels")),
-        panel_of_face=np.asarray(get("panelOfFace"), dtype=np.int32),
+        panels=panels,
+        panel_of_face=panel_of_face,
         boundaries=boundaries,
         mirror=np.asarray(get("mirror"), dtype=np.int32),
-        skin_joints=np.asarray(joints_pv.Get(), dtype=np.int32).reshape(-1, k),
-        skin_weights=np.asarray(weights_pv.Get(), dtype=np.float32).reshape(-1, k),
+        skin_joints=skin_joints,
+        skin_weights=skin_weights,
         fabric=str(get("fabric")),
         design=json.loads(get("design")),
         pattern_uv=pattern_uv,
-        fitted_vertices=fitted_vertices,
+        fitted_vertices=shape_in_variant(stage, prim, FITTED),
     )

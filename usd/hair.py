@@ -1,4 +1,4 @@
-"""The hair layer (``hair.usdc``) and reading its grooms back.
+"""The hair layer (``hair.usdc``, payloaded into the avatar at ``/Avatar/Hair``) and reading its grooms back.
 
 Layout, under the same ``/Avatar`` SkelRoot as the body:
 
@@ -10,8 +10,12 @@ Layout, under the same ``/Avatar`` SkelRoot as the body:
   ``extent``; ``primvars:displayColor`` and ``primvars:melanin`` / ``primvars:melanin_redness``
   per curve (uniform), the inputs hair shaders take; ``purpose`` render for strands and guide for
   guides. Each groom is rigidly bound to the head joint (UsdSkel.BindingAPI: constant joint index
-  and weight 1, ``skel:skeleton`` -> ``/Avatar/Skeleton``, identity ``geomBindTransform``), so
-  posing the skeleton carries the hair with the head.
+  and weight 1, identity ``geomBindTransform``; ``skel:skeleton`` is inherited from ``/Avatar``),
+  so posing the skeleton carries the hair with the head.
+
+Everything lies under ``/Avatar/Hair``, which the avatar brings in as a payload (a groom is
+hundreds of thousands of points, read only when loaded); the layer sublayers the body layer, so
+opened alone it composes its skeleton and validates.
 """
 
 from __future__ import annotations
@@ -26,11 +30,22 @@ from tailor_warp.errors import InputFileError
 from tailor_warp.hair.groom import Groom, Hair
 from tailor_warp.spec import HairSpec
 from tailor_warp.types import Body
-from tailor_warp.usd.body import SKELETON_PATH
-from tailor_warp.usd.stage import AVATAR_PATH, add_sublayer, new_layer_stage, open_stage, save_stage, tailor_attribute
+from tailor_warp.usd.garment import BODY_STEM
+from tailor_warp.usd.skinned import bind_skeleton
+from tailor_warp.usd.stage import (
+    AVATAR_PATH,
+    add_payload,
+    export_with_sublayers,
+    layer_file,
+    new_layer_stage,
+    open_stage,
+    sublayer_named,
+    tailor_attribute,
+    update_extents_hint,
+)
 
 HAIR_PATH = f"{AVATAR_PATH}/Hair"
-HAIR_FILE = "hair.usdc"  # crate: a groom is hundreds of thousands of points
+HAIR_STEM = "hair"
 
 
 def hair_stage(hair: Hair, body: Body) -> Usd.Stage:
@@ -38,6 +53,7 @@ def hair_stage(hair: Hair, body: Body) -> Usd.Stage:
     stage = new_layer_stage()
     root = UsdSkel.Root.Define(stage, AVATAR_PATH)
     Usd.ModelAPI(root).SetKind(Kind.Tokens.component)
+    bind_skeleton(root.GetPrim())
     scope = UsdGeom.Scope.Define(stage, HAIR_PATH).GetPrim()
     _author_spec(scope, hair)
     for groom in hair.grooms:
@@ -84,7 +100,6 @@ def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int) -> UsdGeom.
     primvars.CreatePrimvar("melanin_redness", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.uniform).Set(
         Vt.FloatArray.FromNumpy(np.ascontiguousarray(groom.melanin_redness, dtype=np.float32)))
     binding = UsdSkel.BindingAPI.Apply(curves.GetPrim())
-    binding.CreateSkeletonRel().SetTargets([Sdf.Path(SKELETON_PATH)])
     binding.SetRigidJointInfluence(joint_index, 1.0)
     binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1.0))
     prim = curves.GetPrim()
@@ -98,20 +113,23 @@ def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int) -> UsdGeom.
 
 
 def write_hair_layer(avatar_usda: Path | str, hair: Hair, body: Body) -> Path:
-    """Write ``hair.usdc`` beside ``avatar_usda`` and add it to the avatar's sublayers; returns its path.
+    """Write ``hair.usdc`` (``.usda`` for a text avatar) beside ``avatar_usda`` and bring it in as a payload; returns its path.
 
     Writing again replaces the layer (another hairstyle) without touching the others.
     """
     avatar = Path(avatar_usda)
     if not avatar.is_file():
         raise InputFileError(f"avatar {str(avatar)!r} does not exist: expected an avatar.usda written by 'tailor body'")
-    layer = save_stage(hair_stage(hair, body), avatar.parent / HAIR_FILE)
-    add_sublayer(avatar, f"./{HAIR_FILE}")
+    name = layer_file(avatar, HAIR_STEM)
+    layer = export_with_sublayers(hair_stage(hair, body), avatar.parent / name,
+                                  [f"./{n}" for n in sublayer_named(avatar, BODY_STEM)])
+    add_payload(avatar, HAIR_PATH, f"./{name}")
+    update_extents_hint(avatar)
     return layer
 
 
 def read_hair(avatar_usda: Path | str) -> Hair | None:
-    """The grooms stored in an avatar (``avatar.usda`` or ``hair.usdc``); None when it has no hair."""
+    """The grooms stored in an avatar (``avatar.usda`` or its hair layer); None when it has no hair."""
     stage = open_stage(avatar_usda)
     scope = stage.GetPrimAtPath(HAIR_PATH)
     if not scope:

@@ -1,4 +1,4 @@
-"""The sewing pattern on a garment Mesh, and the fitted shape a settle drape replaced.
+"""The sewing pattern on a garment Mesh.
 
 Beside the packed texture ``st``, the garment layer carries the pattern it is sewn from:
 
@@ -11,8 +11,6 @@ Beside the packed texture ``st``, the garment layer carries the pattern it is se
   ``tailor:panels``); the first loop of a panel is its outline.
 - ``tailor:seamIndices`` (int[], 4 per sewn edge): ``a0 a1 b0 b1``, the two sides of one mesh
   edge sewn from two panel edges, as pattern indices (``a0`` and ``b0`` meet at one 3D vertex).
-- ``tailor:fittedPoints`` (point3f[], optional): the garment as fitted, before the settle drape
-  whose result is the Mesh's ``points``.
 """
 
 from __future__ import annotations
@@ -27,10 +25,7 @@ PATTERN_PRIMVAR = "tailor:pattern"
 
 
 def author_pattern(prim: Usd.Prim, garment: Garment) -> None:
-    """Write the garment's pattern (when it has one) and its fitted points (when settled) on ``prim``."""
-    if garment.fitted_vertices is not None:
-        prim.CreateAttribute("tailor:fittedPoints", Sdf.ValueTypeNames.Point3fArray, custom=True).Set(
-            Vt.Vec3fArray.FromNumpy(np.asarray(garment.fitted_vertices, dtype=np.float32)))
+    """Write the garment's pattern on ``prim`` (when it has one)."""
     if garment.pattern_uv is None:
         return
     primvar = UsdGeom.PrimvarsAPI(prim).CreatePrimvar(PATTERN_PRIMVAR, Sdf.ValueTypeNames.Float2Array, UsdGeom.Tokens.faceVarying)
@@ -54,13 +49,10 @@ def author_pattern(prim: Usd.Prim, garment: Garment) -> None:
     ints("seamIndices", np.concatenate([seams.a, seams.b], axis=1))
 
 
-def read_pattern(prim: Usd.Prim) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """The (pattern_uv, fitted_vertices) authored on ``prim``; ``None`` for what is absent."""
+def read_pattern(prim: Usd.Prim) -> np.ndarray | None:
+    """The pattern_uv authored on ``prim``; ``None`` where it has none."""
     primvar = UsdGeom.PrimvarsAPI(prim).GetPrimvar(PATTERN_PRIMVAR)
-    pattern = np.asarray(primvar.Get(), dtype=np.float64) if primvar and primvar.HasValue() else None
-    fitted_attr = prim.GetAttribute("tailor:fittedPoints")
-    fitted = np.asarray(fitted_attr.Get(), dtype=np.float64) if fitted_attr and fitted_attr.HasValue() else None
-    return pattern, fitted
+    return np.asarray(primvar.Get(), dtype=np.float64) if primvar and primvar.HasValue() else None
 
 
 __all__ = ["PATTERN_PRIMVAR", "author_pattern", "read_pattern"]

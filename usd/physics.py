@@ -7,7 +7,8 @@ A simulator reading the avatar finds here what the cloth drape used (``tailor_wa
 - The body Mesh is a collider: ``UsdPhysics.CollisionAPI`` and ``UsdPhysics.MeshCollisionAPI``
   with ``physics:approximation = none``, the triangle mesh itself, as the cloth collides with it
   (a convex hull would fill the armpits and the gap between the legs).
-- Each garment Mesh carries its fabric preset (:mod:`tailor_warp.sim.fabrics`) as the documented
+- Each garment Mesh carries its fabric preset (a ``tailor_warp.sim.fabrics.Fabric``, handed in by
+  the caller: this module looks nothing up) as the documented
   ``tailor:physics:*`` attributes of :data:`FABRIC_ATTRIBUTES`, and ``UsdPhysics.MassAPI``'s
   ``physics:density``: UsdPhysics' density is per volume, so it is the areal density over the
   fabric's thickness, the volumetric density of a sheet of that caliper.
@@ -15,9 +16,9 @@ A simulator reading the avatar finds here what the cloth drape used (``tailor_wa
 
 from __future__ import annotations
 
-from pxr import Sdf, Usd, UsdPhysics
+from typing import Any
 
-from tailor_warp.sim.fabrics import Fabric, fabric_named
+from pxr import Sdf, Usd, UsdPhysics
 
 # Fabric field -> (attribute name after "tailor:physics:", documentation stating the unit)
 FABRIC_ATTRIBUTES: dict[str, tuple[str, str]] = {
@@ -38,15 +39,13 @@ def author_collider(prim: Usd.Prim) -> None:
     UsdPhysics.MeshCollisionAPI.Apply(prim).CreateApproximationAttr(UsdPhysics.Tokens.none)
 
 
-def author_fabric(prim: Usd.Prim, fabric_name: str) -> Fabric:
-    """Write the preset ``fabric_name``'s numbers on the garment Mesh ``prim``; returns the preset."""
-    fabric = fabric_named(fabric_name)
+def author_fabric(prim: Usd.Prim, fabric: Any) -> None:
+    """Write the fabric preset's numbers (the fields of :data:`FABRIC_ATTRIBUTES`, SI units) on the garment Mesh ``prim``."""
     for field, (name, doc) in FABRIC_ATTRIBUTES.items():
         attribute = prim.CreateAttribute(f"{NAMESPACE}:{name}", Sdf.ValueTypeNames.Double, custom=True)
         attribute.Set(float(getattr(fabric, field)))
         attribute.SetDocumentation(doc)
     UsdPhysics.MassAPI.Apply(prim).CreateDensityAttr(fabric.density / fabric.thickness)
-    return fabric
 
 
 __all__ = ["FABRIC_ATTRIBUTES", "NAMESPACE", "author_collider", "author_fabric"]

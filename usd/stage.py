@@ -1,15 +1,27 @@
-"""Stage metadata, atomic saving, sublayer bookkeeping and validation shared by every layer."""
+"""Stage metadata, the one atomic layer export, root-layer bookkeeping and validation shared by every layer.
+
+Layers with bulk data are crate (``.usdc``: binary, read lazily, about a third of the text size);
+the root ``avatar.usda`` stays text so a person can read what the avatar is made of. An avatar
+written with ``--usda`` records ``"tailor:layerFormat": "usda"`` in the root layer's
+``customLayerData``, and every later writer (fit, texture, hair, simcheck) keeps that format:
+:func:`layer_file` names each layer from it.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import os
+from collections.abc import Iterator
 from pathlib import Path
 
-from pxr import Sdf, Usd, UsdGeom, UsdPhysics, UsdValidation
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdPhysics, UsdValidation
 
 from tailor_warp.atomic import atomic_path
-from tailor_warp.errors import InputFileError
+from tailor_warp.errors import InputFileError, InvalidParameterError
 
 AVATAR_PATH = "/Avatar"
+LAYER_FORMAT_KEY = "tailor:layerFormat"
+LAYER_FORMATS = ("usdc", "usda")
 
 
 def new_layer_stage() -> Usd.Stage:
@@ -26,23 +38,45 @@ def new_layer_stage() -> Usd.Stage:
     return stage
 
 
-def save_stage(stage: Usd.Stage, path: Path | str) -> Path:
-    """Write the stage's root layer to ``path`` atomically (temporary name, then rename)."""
+def export_layer(layer: Sdf.Layer, path: Path | str) -> Path:
+    """Write ``layer`` to ``path`` atomically (temporary name, then rename), or raise; the suffix picks the format."""
     path = Path(path)
     with atomic_path(path) as tmp:
-        if not stage.GetRootLayer().Export(str(tmp)):
+        if not layer.Export(str(tmp)):
             raise OSError(f"USD could not write {str(path)!r}")
+    opened = Sdf.Layer.Find(str(path))
+    if opened is not None:  # a layer USD holds open from this path must not keep the old content
+        opened.Reload(force=True)
     return path
 
 
-def open_stage(path: Path | str) -> Usd.Stage:
+def save_stage(stage: Usd.Stage, path: Path | str) -> Path:
+    """Write the stage's root layer to ``path`` atomically."""
+    return export_layer(stage.GetRootLayer(), path)
+
+
+def export_with_sublayers(stage: Usd.Stage, path: Path | str, sublayers: list[str], **metadata) -> Path:
+    """Write the stage's root layer to ``path`` atomically, listing ``sublayers`` (relative to ``path``).
+
+    They are listed on a detached copy: on the live in-memory stage USD would try (and warn) to
+    open them relative to nowhere. ``metadata`` sets more layer fields (``customLayerData=...``).
+    """
+    layer = Sdf.Layer.CreateAnonymous(Path(path).suffix)
+    layer.TransferContent(stage.GetRootLayer())
+    layer.subLayerPaths = list(sublayers)
+    for name, value in metadata.items():
+        setattr(layer, name, value)
+    return export_layer(layer, path)
+
+
+def open_stage(path: Path | str, load: Usd.Stage.InitialLoadSet = Usd.Stage.LoadAll) -> Usd.Stage:
     """Open an existing stage, with a clear error when it is missing or not USD."""
     path = Path(path)
     if not path.is_file():
         raise InputFileError(f"USD file {str(path)!r} does not exist: expected an avatar.usda written by 'tailor body'")
     try:
-        stage = Usd.Stage.Open(str(path))
-    except Exception as exc:  # pxr raises Tf.ErrorException with a multi-line message
+        stage = Usd.Stage.Open(str(path), load)
+    except Tf.ErrorException as exc:  # a multi-line message: keep its last line
         first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
         raise InputFileError(f"USD file {str(path)!r} cannot be opened: {first}") from None
     if stage is None:
@@ -50,27 +84,105 @@ def open_stage(path: Path | str) -> Usd.Stage:
     return stage
 
 
+@contextlib.contextmanager
+def edited_layer(path: Path | str) -> Iterator[Sdf.Layer]:
+    """The layer at ``path`` to edit; written back atomically when the block ends without error."""
+    path = Path(path)
+    layer = Sdf.Layer.FindOrOpen(str(path))
+    if layer is None:
+        raise InputFileError(f"USD file {str(path)!r} cannot be opened as a layer")
+    yield layer
+    export_layer(layer, path)
+
+
+def layer_format(avatar_usda: Path | str) -> str:
+    """``usdc`` or ``usda``: the format the avatar's layers are written in (crate unless written with ``--usda``)."""
+    layer = Sdf.Layer.FindOrOpen(str(avatar_usda))
+    if layer is None:
+        raise InputFileError(f"USD file {str(avatar_usda)!r} cannot be opened as a layer")
+    return str(layer.customLayerData.get(LAYER_FORMAT_KEY, "usdc"))
+
+
+def check_layer_format(fmt: str) -> str:
+    if fmt not in LAYER_FORMATS:
+        raise InvalidParameterError(f"layer format {fmt!r} is unknown: expected one of {', '.join(LAYER_FORMATS)}")
+    return fmt
+
+
+def layer_file(avatar_usda: Path | str, stem: str) -> str:
+    """``<stem>.usdc`` (or ``.usda`` for a text avatar): a layer's file name beside the root."""
+    return f"{stem}.{layer_format(avatar_usda)}"
+
+
+def sublayer_named(root_path: Path | str, stem: str) -> list[str]:
+    """The root's sublayer called ``stem`` (in either format) as a one-item list of its file name, or ``[]``."""
+    layer = Sdf.Layer.FindOrOpen(str(root_path))
+    if layer is None:
+        raise InputFileError(f"USD file {str(root_path)!r} cannot be opened as a layer")
+    return [Path(p).name for p in list(layer.subLayerPaths) if Path(p).stem == stem][:1]
+
+
+def _same_layer(a: str, b: str) -> bool:
+    """Whether two layer paths name one layer written in either format (``garments/x.usda`` and ``garments/x.usdc``)."""
+    return Path(a).with_suffix("") == Path(b).with_suffix("")
+
+
 def add_sublayer(root_path: Path | str, layer_path: str, strongest: bool = False) -> None:
     """Add ``layer_path`` (relative to the root layer) to the root layer's ``subLayerPaths`` once.
 
-    ``strongest`` puts it first (for example the drape, which must override the rest pose).
-    The root file is rewritten atomically.
+    ``strongest`` puts it first. The same layer listed in the other format is replaced.
+    """
+    with edited_layer(root_path) as layer:
+        paths = [p for p in layer.subLayerPaths if not _same_layer(p, layer_path)]
+        paths.insert(0 if strongest else len(paths), layer_path)
+        layer.subLayerPaths = paths
+
+
+def add_payload(root_path: Path | str, prim_path: str, layer_path: str) -> None:
+    """Bring ``prim_path`` of the layer ``layer_path`` (relative to the root) into the root as a payload.
+
+    The root gets a typeless ``def`` at ``prim_path`` whose one payload is that prim of that layer:
+    the prim's whole content stays in its own file and is read only when the prim is loaded
+    (``Usd.Stage.Open(root, Usd.Stage.LoadNone)`` opens the avatar without reading it). An older
+    root listing the layer as a sublayer loses that entry.
+    """
+    with edited_layer(root_path) as layer:
+        layer.subLayerPaths = [p for p in layer.subLayerPaths if not _same_layer(p, layer_path)]
+        spec = Sdf.CreatePrimInLayer(layer, prim_path)
+        spec.specifier = Sdf.SpecifierDef
+        spec.payloadList.ClearEditsAndMakeExplicit()
+        spec.payloadList.explicitItems = [Sdf.Payload(layer_path, Sdf.Path(prim_path))]
+
+
+def payload_layer(root_path: Path | str, prim_path: str) -> Path | None:
+    """The file the root's payload at ``prim_path`` reads, or None when the root has none there."""
+    layer = Sdf.Layer.FindOrOpen(str(root_path))
+    spec = layer.GetPrimAtPath(prim_path) if layer is not None else None
+    if spec is None:
+        return None
+    items = [p for p in spec.payloadList.GetAddedOrExplicitItems() if p.assetPath]
+    return Path(root_path).parent / items[0].assetPath if items else None
+
+
+def listed_layers(root_path: Path | str) -> list[Path]:
+    """Every layer file the root names: its sublayers, then each prim's payloads (the garments, the hair).
+
+    Readers find layers through this (or through the composed stage), never by a hard-coded file name.
     """
     root_path = Path(root_path)
     layer = Sdf.Layer.FindOrOpen(str(root_path))
     if layer is None:
         raise InputFileError(f"USD file {str(root_path)!r} cannot be opened as a layer")
-    paths = [p for p in layer.subLayerPaths if p != layer_path]
-    paths.insert(0 if strongest else len(paths), layer_path)
-    if list(layer.subLayerPaths) == paths:
-        return
-    layer.subLayerPaths.clear()
-    for p in paths:
-        layer.subLayerPaths.append(p)
-    with atomic_path(root_path) as tmp:
-        if not layer.Export(str(tmp)):
-            raise OSError(f"USD could not write {str(root_path)!r}")
-    layer.Reload()
+    found = [root_path.parent / p for p in layer.subLayerPaths]
+
+    def visit(spec: Sdf.PrimSpec) -> None:
+        found.extend(root_path.parent / p.assetPath for p in spec.payloadList.GetAddedOrExplicitItems() if p.assetPath)
+        for child in spec.nameChildren:
+            visit(child)
+
+    for spec in layer.rootPrims:
+        visit(spec)
+    return [Path(os.path.normpath(p)) for p in found]
 
 
 def tailor_attribute(prim: Usd.Prim, name: str, source: Path | str, remedy: str):
@@ -91,3 +203,19 @@ def validation_errors(stage_or_path: Usd.Stage | Path | str) -> list[str]:
         for e in context.Validate(stage)
         if e.GetType() == UsdValidation.ValidationErrorType.Error
     ]
+
+
+def update_extents_hint(root_path: Path | str) -> None:
+    """Author ``extentsHint`` on ``/Avatar`` in the root layer: the composed avatar's bounds per purpose.
+
+    USD computes it (``UsdGeom.ModelAPI.ComputeExtentsHint``, every payload loaded), so a viewer can
+    frame or cull the avatar without loading its garments and hair.
+    """
+    stage = open_stage(root_path)
+    prim = stage.GetPrimAtPath(AVATAR_PATH)
+    cache = UsdGeom.BBoxCache(Usd.TimeCode.Default(), UsdGeom.Imageable.GetOrderedPurposeTokens(), useExtentsHint=False)
+    hint = UsdGeom.ModelAPI(prim).ComputeExtentsHint(cache)
+    with edited_layer(root_path) as layer:
+        spec = layer.GetPrimAtPath(AVATAR_PATH)
+        attribute = spec.attributes.get("extentsHint") or Sdf.AttributeSpec(spec, "extentsHint", Sdf.ValueTypeNames.Float3Array)
+        attribute.default = hint

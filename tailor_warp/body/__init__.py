@@ -19,7 +19,7 @@ phenotypes are documented in ``tailor_warp.body.human``; landmarks in
 Public API:
 
 - ``build_body(spec) -> Body``: the rest-pose body (Anny model built once per process).
-- ``write_avatar(out_dir_or_avatar_path, body) -> Path``: avatar.usda + body.usda + skin texture.
+- ``write_avatar(out_dir_or_avatar_path, body, layer_format="usdc") -> Path``: avatar.usda + body layer + skin texture.
 - ``read_body(avatar_usda_path) -> Body``: the body back from those files alone.
 - ``pose_skeleton(skeleton, rotations) -> (J, 4, 4)``: world transforms from per-joint local
   rotations; ``skin_points(points, skin_joints, skin_weights, skeleton, posed_world)``: linear
@@ -46,15 +46,18 @@ from tailor_warp.body.posing import (
 from tailor_warp.types import Body
 
 
-def write_avatar(out: str | Path, body: Body) -> Path:
-    """Write avatar.usda, body.usda and the skin texture; returns the avatar.usda path.
+def write_avatar(out: str | Path, body: Body, layer_format: str = "usdc") -> Path:
+    """Write avatar.usda, the body layer (``body.usdc``, or ``body.usda`` for ``layer_format="usda"``)
+    and the skin texture; returns the avatar.usda path.
 
-    ``out`` is a folder or a path ending in ``.usda``. See ``tailor_warp.usd.avatar``; imported
-    on call so that importing the body stage (and ``tailor --help``) does not load USD.
+    ``out`` is a folder or a path ending in ``.usda``. The skin albedo is computed here, by the
+    body stage, and handed to the writer (``tailor_warp.usd.avatar``, which runs no stage);
+    imported on call so that importing the body stage (and ``tailor --help``) does not load USD.
     """
+    from tailor_warp.body.skin import skin_albedo
     from tailor_warp.usd.avatar import write_avatar as write
 
-    return write(out, body)
+    return write(out, body, skin_albedo(body), layer_format)
 
 
 def read_body(avatar_usda_path: str | Path) -> Body:

@@ -25,8 +25,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--age", type=float, metavar="YEARS", help="age in years (overrides --param age)")
     parser.add_argument("--height-cm", type=float, metavar="CM", help="standing height in cm (overrides --param height)")
     parser.add_argument("-o", "--out", "--output", dest="out", required=True, metavar="PATH",
-                        help="avatar.usda to write (or a folder); body.usda and textures/ go beside it "
+                        help="avatar.usda to write (or a folder); body.usdc and textures/ go beside it "
                              "(--output is the old spelling, deprecated)")
+    parser.add_argument("--usda", action="store_true",
+                        help="write the layers as text (.usda) instead of crate (.usdc); later commands keep the format")
 
 
 def _numbers(kind: str, assignments: list[tuple[str, str]]) -> dict[str, float]:
@@ -53,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         height_cm=args.height_cm,
     )
     body = build_body(spec)
-    path = write_avatar(args.out, body)
+    path = write_avatar(args.out, body, "usda" if args.usda else "usdc")
     m = body.measurements
     log.info(
         "wrote %s: height %.1f cm, bust %.1f, waist %.1f, hips %.1f cm",

@@ -6,11 +6,11 @@
 The garment is built fresh from the template for the avatar's body (so running the command again
 gives the same garment, not a refit of a refit), fitted, settled on the body when the fit passed
 (its pattern flattened again and hung under gravity until it rests, :mod:`tailor_warp.sim.settle`;
-``--no-settle`` skips it), and written as ``garments/<id>.usda``;
+``--no-settle`` skips it), and written as ``garments/<id>.usdc`` (a payload of the avatar);
 the fit report goes into ``report.json`` beside the avatar under ``fit.<id>``. A fit that fails a
 check (:mod:`tailor_warp.fit.verdict`) leaves the avatar as it was (its earlier ``<id>`` layer and
 ``fit.<id>`` stay): the failed garment is written beside it, to be looked at, as
-``garments/<id>.failed.usda`` (in no sublayer), its report under ``fit_failed.<id>``, and the
+``garments/<id>.failed.usdc`` (in no payload), its report under ``fit_failed.<id>``, and the
 command exits 3 with one line per failed check on stderr. ``--spec`` is a
 JSON object (inline or a file) holding a garment spec (``{"fit": {"length": "knee"}}``; template
 and category default to the template's) or a whole avatar spec, whose garment of that template is
@@ -56,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
     from tailor_warp.garments import build_garment, find_template
     from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.report_file import update_report
+    from tailor_warp.sim.fabrics import fabric_named
 
     info = find_template(args.template, args.library)  # an unknown name fails before anything is read
     spec = garment_spec(args.spec, info.name, info.category)
@@ -85,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"tailor fit: {fitted.name} failed: {line}", file=sys.stderr)
         print(f"tailor fit: {fitted.name} failed: written to {layer}; the avatar keeps its earlier layer", file=sys.stderr)
         return 3
-    layer = write_garment_layer(args.avatar, fitted)
+    layer = write_garment_layer(args.avatar, fitted, fabric=fabric_named(fitted.fabric))
     update_report(report_path, "fit", report.to_dict(), item=fitted.name)
     log.info("wrote %s (%d vertices) in %.1f s: %.3f %% of samples deeper than 2 mm, %s", layer, report.vertices,
              report.seconds, 100 * report.penetration_share,
@@ -94,15 +95,18 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_failed_garment(avatar: str, garment) -> Path:
-    """``garments/<id>.failed.usda`` beside ``avatar``: the failed garment on its own, in no sublayer,
-    so the avatar keeps whatever it had (a failed refit never replaces a garment that passed)."""
+    """``garments/<id>.failed.usdc`` (in the avatar's layer format) beside ``avatar``: the failed garment
+    on its own (over the body layer it binds to), in no payload, so the avatar keeps whatever it had
+    (a failed refit never replaces a garment that passed)."""
     from tailor_warp.atomic import ensure_writable_dir
-    from tailor_warp.usd.garment import GARMENT_DIR, garment_id, garment_stage
-    from tailor_warp.usd.stage import save_stage
+    from tailor_warp.usd.garment import BODY_STEM, GARMENT_DIR, garment_id, garment_stage
+    from tailor_warp.usd.stage import export_with_sublayers, layer_file, sublayer_named
 
     ident = garment_id(garment.name)
     folder = ensure_writable_dir(Path(avatar).parent / GARMENT_DIR)
-    return save_stage(garment_stage(garment, f"./textures/{ident}_albedo.png"), folder / f"{ident}.failed.usda")
+    return export_with_sublayers(garment_stage(garment, f"./textures/{ident}_albedo.png"),
+                                 folder / layer_file(avatar, f"{ident}.failed"),
+                                 [f"../{name}" for name in sublayer_named(avatar, BODY_STEM)])
 
 
 def garment_spec(text: str | None, template: str, category: str):

@@ -5,7 +5,7 @@
     tailor templates import jacket.obj --name my_jacket --category upper [--library DIR] [--avatar out/avatar.usda]
 
 ``build`` reads the body from the avatar, builds the garment for it and adds
-``garments/<name>.usda`` to the avatar's sublayers. ``import`` repairs the mesh, aligns it to the
+``garments/<name>.usdc`` to the avatar as a payload. ``import`` repairs the mesh, aligns it to the
 avatar's body (or an average body) and stores it in the user library, where ``build`` and
 ``tailor fit --library DIR`` find it by name.
 """
@@ -73,13 +73,14 @@ def _list(args: argparse.Namespace) -> int:
 def _build(args: argparse.Namespace) -> int:
     from tailor_warp.body import read_body
     from tailor_warp.garments.build import build_garment
+    from tailor_warp.sim.fabrics import fabric_named
     from tailor_warp.template_library import find_template
     from tailor_warp.usd.garment import write_garment_layer
 
     find_template(args.name, args.library)  # an unknown name fails before the body is read
     body = read_body(args.avatar)
     garment = build_garment(args.name, body, dict(args.param), library_dirs=args.library, name=args.id, show_progress=True)
-    layer = write_garment_layer(args.avatar, garment)
+    layer = write_garment_layer(args.avatar, garment, fabric=fabric_named(garment.fabric))
     log.info("wrote %s: %s, %d vertices, %d triangles", layer, garment.template, len(garment.vertices), len(garment.faces))
     return 0
 

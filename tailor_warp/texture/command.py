@@ -52,9 +52,10 @@ def color_value(text: str) -> tuple[float, float, float]:
 def run(args: argparse.Namespace) -> int:
     from tailor_warp.atomic import write_json_atomic
     from tailor_warp.body import read_body
+    from tailor_warp.sim.fabrics import fabric_named
     from tailor_warp.texture.decal import apply_decal, read_decal
     from tailor_warp.texture.design import design_for, garment_spec_for
-    from tailor_warp.texture.stage import fabric_attributes, texture_garments, write_textures
+    from tailor_warp.texture.stage import texture_garments, write_textures
     from tailor_warp.usd.avatar import avatar_file
     from tailor_warp.usd.garment import GARMENT_DIR, garment_id, read_garments, write_garment_layer
     from tailor_warp.usd.stage import validation_errors
@@ -86,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
                                                  args.decal_width_cm, occluders, args.device)
             result.figures["decal_landed"] = round(landed, 4)
         write_textures(textures_dir, garment_id(garment.name), maps, args.format, args.tx)
-        write_garment_layer(avatar, garment, fabric=fabric_attributes(result.fabric))
+        write_garment_layer(avatar, garment, fabric=fabric_named(result.fabric))
         garments[index] = garment
         figures[garment.name] = result.figures
         log.info("texture: %s %s (%s) %d^2 at %.1f texels/cm in %.1f s", garment.name, result.figures["pattern"],

@@ -189,14 +189,6 @@ def write_textures(textures_dir: Path | str, stem: str, maps: dict[str, np.ndarr
     return paths
 
 
-def fabric_attributes(name: str) -> dict[str, float]:
-    """The simulation parameters of fabric preset ``name`` as the garment layer's ``tailor:`` attributes."""
-    from tailor_warp.sim.fabrics import fabric_named
-
-    fabric = fabric_named(name)
-    return {"density": fabric.density, "stretch_stiffness": fabric.stretch, "bend_stiffness": fabric.bend}
-
-
 def _bytes(image: np.ndarray) -> np.ndarray:
     return np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
 
