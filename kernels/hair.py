@@ -36,6 +36,7 @@ BRAID_WIDTH = 0.012  # half-width of the weave across the braid
 BRAID_DEPTH = 0.005  # half-depth of the weave through the braid
 CURL_RAMP = 0.015  # metres from the root over which a curl's radius grows in
 NEAR_BOUND = 0.02  # closest points are searched this far; a point farther away is tested for inside
+BORDER_SLACK = 0.002  # a point this far behind a garment's plane beside its border is pushed in front of it
 
 
 @wp.func
@@ -67,8 +68,10 @@ def pushed_out_of_sheet(mesh: wp.uint64, flip: wp.array(dtype=wp.float32), p: wp
         offset = p - c
         height = wp.dot(offset, n)
         distance = wp.length(offset)
-        # not beside the border: a point past a hem or neck edge (offset along the sheet) passes by it
-        if height < clearance and wp.abs(height) >= 0.1 * distance:
+        # not beside the border: a point past a hem or neck edge (offset along the sheet) passes by it,
+        # unless it lies within BORDER_SLACK behind the sheet's plane there (hair over a collar's
+        # edge, otherwise left a fraction of a millimetre under it)
+        if height < clearance and (wp.abs(height) >= 0.1 * distance or height > -BORDER_SLACK):
             return p + n * (clearance - height)
     return p
 
@@ -387,3 +390,94 @@ def trimmed_to_length(points: wp.array2d(dtype=wp.vec3), lengths: wp.array(dtype
             here = out[c, s]
             out[c, s] = out[c, s - 1] + (here - old) * scale
             old = here
+
+
+# Poisson-disk roots: a maximal set of candidates no two closer than the disk radius, found by
+# Luby's rounds with fixed ranks. A candidate is kept once no undecided candidate within the radius
+# ranks before it, and dropped once a kept one lies within the radius. That is exactly the set that
+# dart throwing in rank order keeps (the lexicographically first maximal set), so the result
+# depends on the ranks alone, not on the device or thread order; with random ranks it takes a few
+# tens of rounds (Blelloch, Fineman and Shun 2012, "Greedy sequential maximal independent set and
+# matching are parallel on average").
+DISK_UNDECIDED = 0
+DISK_KEPT = 1
+DISK_DROPPED = 2
+
+
+@wp.kernel
+def disk_first_in_rank(grid: wp.uint64, points: wp.array(dtype=wp.vec3), rank: wp.array(dtype=wp.int32), radius: float,
+                       state: wp.array(dtype=wp.int32), first: wp.array(dtype=wp.int32)):
+    """``first[i]`` = 1 for each undecided candidate that no undecided candidate within ``radius`` ranks before."""
+    i = wp.tid()
+    first[i] = 0
+    if state[i] != DISK_UNDECIDED:
+        return
+    p = points[i]
+    query = wp.hash_grid_query(grid, p, radius)
+    j = int(0)
+    alone = int(1)
+    while wp.hash_grid_query_next(query, j):
+        if rank[j] < rank[i] and state[j] == DISK_UNDECIDED and wp.length(points[j] - p) < radius:
+            alone = 0
+            break
+    first[i] = alone
+
+
+@wp.kernel
+def disk_decide(grid: wp.uint64, points: wp.array(dtype=wp.vec3), radius: float, first: wp.array(dtype=wp.int32),
+                state: wp.array(dtype=wp.int32), undecided: wp.array(dtype=wp.int32)):
+    """Keep this round's first candidates, drop every undecided one within ``radius`` of them, and
+    count those still undecided."""
+    i = wp.tid()
+    if state[i] != DISK_UNDECIDED:
+        return
+    if first[i] != 0:
+        state[i] = DISK_KEPT
+        return
+    p = points[i]
+    query = wp.hash_grid_query(grid, p, radius)
+    j = int(0)
+    covered = int(0)
+    while wp.hash_grid_query_next(query, j):
+        if first[j] != 0 and wp.length(points[j] - p) < radius:
+            covered = 1
+            break
+    if covered != 0:
+        state[i] = DISK_DROPPED
+    else:
+        wp.atomic_add(undecided, 0, 1)
+
+
+@wp.kernel
+def shape_similar_weights(guides: wp.array2d(dtype=wp.vec3), nearest: wp.array2d(dtype=wp.int32), scale: float,
+                          weights: wp.array2d(dtype=wp.float32)):
+    """Blend weights that fade guides whose shape differs from the nearest guide's (HAAR's "mixed"
+    interpolation): each weight times exp(-(d / scale)^2), d the mean distance between the two
+    guides' points once both roots are moved together, then normalised. A child between a guide
+    falling in front of the shoulder and one falling behind it follows its nearest guide instead of
+    cutting through the shoulder between them."""
+    c = wp.tid()
+    g0 = nearest[c, 0]
+    count = guides.shape[1]
+    total = wp.float32(0.0)
+    for k in range(nearest.shape[1]):
+        g = nearest[c, k]
+        differ = wp.float32(0.0)
+        for j in range(count):
+            differ += wp.length((guides[g, j] - guides[g, 0]) - (guides[g0, j] - guides[g0, 0]))
+        differ = differ / (float(count) * scale)
+        w = weights[c, k] * wp.exp(-differ * differ)
+        weights[c, k] = w
+        total += w
+    for k in range(nearest.shape[1]):
+        weights[c, k] = weights[c, k] / total
+
+
+@wp.kernel
+def deepest_inside(points: wp.array(dtype=wp.vec3), closest: wp.array(dtype=wp.vec3), signs: wp.array(dtype=wp.float32),
+                   depth: wp.array(dtype=wp.float32)):
+    """``depth[0]``: the largest depth of any point inside the body, from a closest-point query's
+    closest points and signs (-1 inside)."""
+    i = wp.tid()
+    if signs[i] < 0.0:
+        wp.atomic_max(depth, 0, wp.length(points[i] - closest[i]))

@@ -1,12 +1,16 @@
 """``tailor bench hair [--styles straight,curly] [--densities preview,render] [--device D]``: seconds per groom.
 
 Grows each style's groom (long where the style takes a length, no facial hair) on the default
-Anny body without garments, once untimed so Warp's kernel compilation is not counted, then times
-``grow_hair`` (roots, guides, children, eyebrows, trimming and the collision pass, with the
-result copied back to the host). Keys: style, density, strands (scalp children), points_per_strand,
-points (all render grooms), seconds, device, plus cpu_seconds (this process's user + system time)
-and the 1-minute load average, since the CPU may be shared. Targets (issue 13): 20k strands x 16
-points in at most 5 s on the CPU; 100k x 32 in at most 1 s on a GPU.
+Anny body without garments, once untimed at 500 strands so that Warp's kernel compilation (and
+CUDA's start) is not counted: the figures are warm. Then times ``grow_hair`` (roots, guides,
+children, eyebrows, trimming and the collision pass, the penetration measure and the copy back to
+the host). Keys: style, density, strands (scalp children), points_per_strand, points (all render
+grooms), seconds, phases (``grow_hair``'s seconds per phase, each closed by a device synchronise:
+roots, guides, children, collide, report; see ``tailor_warp.hair.groom``), device, target_seconds
+and target_met where issue 13 sets a target for that density and device (20k strands x 16 points
+in at most 5 s on the CPU; 100k x 32 in at most 1 s on a GPU), plus cpu_seconds (this process's
+user + system time: on a GPU, the host's share of the wall time) and the 1-minute load average,
+since the CPU may be shared.
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+
+# issue 13's targets: (density, on a GPU) -> seconds
+TARGET_SECONDS = {("preview", False): 5.0, ("render", True): 1.0}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,6 +50,7 @@ def measure(args: argparse.Namespace) -> list[dict]:
             seconds = time.perf_counter() - started
             scalp = hair.groom("Scalp")
             figures = hair.figures()
+            target = TARGET_SECONDS.get((density, device.startswith("cuda")))
             rows.append({
                 "style": style,
                 "density": density,
@@ -50,8 +58,11 @@ def measure(args: argparse.Namespace) -> list[dict]:
                 "points_per_strand": scalp.points_per_strand if scalp else 0,
                 "points": figures["points"],
                 "seconds": round(seconds, 3),
+                "phases": figures["phases"],
                 "cpu_seconds": round(_cpu_seconds() - cpu, 3),
                 "device": device,
+                "target_seconds": target,
+                "target_met": None if target is None else seconds <= target,
                 "load_1min": round(os.getloadavg()[0], 2),
             })
     return rows

@@ -11,11 +11,20 @@ A scalp groom is grown in two passes (the way Blender's and Houdini's grooming t
 Eyebrows and facial hair are short, so every strand is grown directly like a guide. A last pass
 (``collide_points``) pushes every point of every groom out of the body and from behind the
 garments. Everything random comes from ``numpy.random.default_rng(seed)`` and Warp's seeded RNG.
+
+Strands stay on the device from growth to the penetration measure; each groom is copied to the
+host once, at the end. ``Hair.phases`` records the seconds of each phase (the device synchronised
+at its end): ``roots`` (Poisson-disk roots of every groom), ``guides`` (scalp guides, eyebrows and
+facial hair, all grown strand by strand), ``children`` (nearest guides, blend weights,
+interpolation), ``collide`` (the trim and collision rounds) and ``report`` (the penetration measure
+and the copy to the host).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,6 +59,8 @@ FACE_CLEARANCE_M = 0.0004
 SHEET_BAND_M = 0.04  # a point this far behind a garment face still counts as covered by it
 SIMILAR_SHAPE_M = 0.015  # guides whose shapes differ by this much (mean point distance) barely blend
 GUIDE_STEP_M = 0.012  # guides are grown in steps of at most this (steering needs small steps)
+SETTLE_ROUNDS = 3  # trim and collide rounds of the last pass
+PENETRATION_BOUND_M = 0.005  # the penetration query searches closest points this far outside
 
 
 @dataclass
@@ -93,6 +104,7 @@ class Hair:
     grooms: list[Groom] = field(default_factory=list)
     seconds: float = 0.0
     penetration_m: float = 0.0  # deepest strand point inside the body (kernels.collision's signed distance)
+    phases: dict[str, float] = field(default_factory=dict)  # seconds per phase (see the module docstring)
 
     def groom(self, name: str) -> Groom | None:
         return next((g for g in self.grooms if g.name == name), None)
@@ -110,6 +122,7 @@ class Hair:
             "guides": int(sum(g.strands for g in self.grooms if g.purpose == "guide")),
             "grooms": {g.name: {"strands": g.strands, "points_per_strand": g.points_per_strand} for g in self.grooms},
             "seconds": round(self.seconds, 3),
+            "phases": {name: round(seconds, 3) for name, seconds in self.phases.items()},
             "device": self.device,
             "penetration_mm": round(1e3 * self.penetration_m, 3),
         }
@@ -132,38 +145,81 @@ def grow_hair(spec: HairSpec, body: Body, garments: list[Garment] | tuple = (), 
         raise InvalidParameterError(f"hair strands={strands} is invalid: expected a positive count")
     device = resolve_device(device)
     started = time.perf_counter()
+    phases = _Phases(device)
     rng = np.random.default_rng(seed)
     scale = 1.0 if strands is None else strands / DENSITIES[density][0]
     with wp.ScopedDevice(device):
         colliders = _Colliders(body, garments, device)
-        grooms: list[Groom] = []
+        grown: list[_Grown] = []
         style_name = effective_style(spec)
         length = nominal_length(spec)
         if length > 0.0:
             count = strands or DENSITIES[density][0]
-            grooms += _scalp_grooms(spec, STYLES[style_name], length, body, colliders, density, count, rng, seed)
+            grown += _scalp_grooms(STYLES[style_name], length, body, colliders, density, count, rng, seed, phases)
         brow_count = max(40, int(EYEBROWS.strands[density] * min(scale, 1.0)))
-        grooms.append(_face_groom("Eyebrows", EYEBROWS, spec, body, colliders, brow_count, rng))
+        grown.append(_face_groom("Eyebrows", EYEBROWS, body, colliders, brow_count, rng, phases))
         if spec.facial_hair != "none":
             kind = FACIAL[spec.facial_hair]
-            grooms.append(_face_groom("FacialHair", kind, spec, body, colliders, max(50, int(kind.strands[density] * scale)), rng))
-        for groom in grooms:
-            clearance = CHILD_CLEARANCE_M if groom.region == "scalp" else FACE_CLEARANCE_M
-            for _round in range(3):  # trimming moves tips, colliding moves points: a few rounds settle both
-                groom.points = colliders.final_pass(_trimmed(groom.points, groom.lengths), clearance)
-        seconds = time.perf_counter() - started
-        penetration = _penetration(grooms, colliders)
-    return Hair(spec, style_name, density, seed, device, grooms, seconds, penetration)
+            grown.append(_face_groom("FacialHair", kind, body, colliders, max(50, int(kind.strands[density] * scale)), rng, phases))
+        with phases("collide"):
+            for strands_ in grown:
+                clearance = CHILD_CLEARANCE_M if strands_.region == "scalp" else FACE_CLEARANCE_M
+                strands_.points = colliders.settled(strands_.points, strands_.lengths, clearance)
+        with phases("report"):
+            penetration = _penetration(grown, colliders)
+            grooms = [_groom(g, spec.color_rgb, rng) for g in grown]
+    seconds = time.perf_counter() - started
+    return Hair(spec, style_name, density, seed, device, grooms, seconds, penetration, phases.seconds)
 
 
-def _penetration(grooms: list[Groom], colliders: _Colliders) -> float:
-    """The deepest any strand point lies inside the body, measured by the collision loss's own
-    closest-point query (not the push-out that placed the points)."""
-    from tailor_warp.kernels import signed_distance
+class _Phases:
+    """Seconds per named phase, each closed by a device synchronise so that GPU work is counted in
+    the phase that launched it."""
 
-    depths = [float(-signed_distance(g.points.reshape(-1, 3), part).min())
-              for g in grooms if g.strands for part in (colliders.body, colliders.inner)]
-    return max([0.0, *depths])
+    def __init__(self, device: str) -> None:
+        self.device = device
+        self.seconds: dict[str, float] = {}
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        import warp as wp
+
+        started = time.perf_counter()
+        yield
+        wp.synchronize_device(self.device)
+        self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - started
+
+
+@dataclass
+class _Grown:
+    """A groom while it grows: its points still a Warp array on the device, its target lengths."""
+
+    name: str
+    points: object  # wp.array2d(dtype=wp.vec3), (S, P)
+    lengths: np.ndarray  # (S,)
+    roots: Roots
+    purpose: str
+    region: str
+
+
+def _penetration(grown: list[_Grown], colliders: _Colliders) -> float:
+    """The deepest any strand point lies inside the body, measured on the device by the collision
+    loss's own closest-point query (not the push-out that placed the points). The query is bounded:
+    a point farther outside than the bound is not searched (it is not inside), one inside is."""
+    import warp as wp
+
+    from tailor_warp.kernels.collision import query_closest
+    from tailor_warp.kernels.hair import deepest_inside
+
+    depth = wp.zeros(1, dtype=wp.float32)
+    for g in grown:
+        if g.points.shape[0] == 0:
+            continue
+        points = g.points.flatten()
+        for part in (colliders.body, colliders.inner):
+            closest, signs = query_closest(points, part, bound=PENETRATION_BOUND_M)
+            wp.launch(deepest_inside, len(points), inputs=[points, closest, signs, depth])
+    return float(depth.numpy()[0])
 
 
 class _Colliders:
@@ -206,18 +262,24 @@ class _Colliders:
     def args(self) -> list:
         return [self.body.mesh.id, self.inner.mesh.id, self.sheet.id, self.flip, self.has_sheet]
 
-    def final_pass(self, points: np.ndarray, clearance: float) -> np.ndarray:
+    def settled(self, points, lengths: np.ndarray, clearance: float):
+        """Warp ``points`` (S, P) trimmed to ``lengths`` and pushed out, in rounds: trimming moves
+        tips, colliding moves points, and a few rounds settle both. Stays on the device."""
         import warp as wp
 
-        from tailor_warp.kernels.hair import collide_points
+        from tailor_warp.kernels.hair import collide_points, trimmed_to_length
 
-        array = wp.array(points.astype(np.float32), dtype=wp.vec3)
-        wp.launch(collide_points, dim=points.shape[:2], inputs=[*self.args(), clearance, SHEET_BAND_M, array])
-        return array.numpy()
+        targets = _f32(lengths)
+        trimmed = wp.empty_like(points)
+        for _round in range(SETTLE_ROUNDS):
+            wp.launch(trimmed_to_length, dim=points.shape[0], inputs=[points, targets], outputs=[trimmed])
+            wp.launch(collide_points, dim=points.shape, inputs=[*self.args(), clearance, SHEET_BAND_M, trimmed])
+            points, trimmed = trimmed, points
+        return points
 
 
-def _scalp_grooms(spec: HairSpec, style: HairStyle, length: float, body: Body, colliders: _Colliders, density: str,
-                  count: int, rng: np.random.Generator, seed: int) -> list[Groom]:
+def _scalp_grooms(style: HairStyle, length: float, body: Body, colliders: _Colliders, density: str, count: int,
+                  rng: np.random.Generator, seed: int, phases: _Phases) -> list[_Grown]:
     import warp as wp
 
     from tailor_warp.kernels.hair import (
@@ -227,86 +289,90 @@ def _scalp_grooms(spec: HairSpec, style: HairStyle, length: float, body: Body, c
         GATHER_PONYTAIL,
         grow_guides,
         interpolate_children,
+        shape_similar_weights,
     )
 
-    region = "crest" if style.region == "crest" else "scalp"
-    faces = region_faces(body, region)
-    keep = None if region == "crest" else (lambda p: hairline_density(body, p))
-    n_guides = style.guides or max(MIN_GUIDES, round(count * GUIDE_FRACTION))
-    guide_roots = poisson_disk_roots(body.vertices, body.faces, faces, n_guides, rng)
-    child_roots = poisson_disk_roots(body.vertices, body.faces, faces, count, rng, keep=keep)
-    count = len(child_roots.points)
+    device = colliders.device
+    with phases("roots"):
+        region = "crest" if style.region == "crest" else "scalp"
+        faces = region_faces(body, region)
+        keep = None if region == "crest" else (lambda p: hairline_density(body, p))
+        n_guides = style.guides or max(MIN_GUIDES, round(count * GUIDE_FRACTION))
+        guide_roots = poisson_disk_roots(body.vertices, body.faces, faces, n_guides, rng, device=device)
+        child_roots = poisson_disk_roots(body.vertices, body.faces, faces, count, rng, keep=keep, device=device)
+        count = len(child_roots.points)
     gather = {"none": GATHER_NONE, "ponytail": GATHER_PONYTAIL, "bun": GATHER_BUN, "braids": GATHER_BRAIDS}[style.gather]
 
-    # guides: one length (the longest a child may take), small steps
-    guide_length = length * (1.0 + style.length_spread)
-    guide_points = int(min(160, max(points_per_strand(density, length, style.curl), np.ceil(guide_length / GUIDE_STEP_M) + 1)))
-    ties = tie_points(body, style.gather) if style.gather != "none" else np.zeros((1, 3))
-    guide_side = _sides(guide_roots.points, style)
-    tie_of = (guide_side < 0).astype(np.int32) if style.gather == "braids" else np.zeros(n_guides, dtype=np.int32)
-    tail = np.array([0.0, -0.55, -0.83]) if style.gather != "braids" else np.array([0.0, -1.0, -0.15])
-    tail /= np.linalg.norm(tail)
-    guides = wp.zeros((n_guides, guide_points), dtype=wp.vec3)
-    wp.launch(grow_guides, dim=n_guides, inputs=[
-        *colliders.args(),
-        _vec3(guide_roots.points), _vec3(_first_directions(guide_roots, style, body)),
-        _f32(np.full(n_guides, guide_length)), _f32(rng.uniform(*style.volume_m, n_guides)),
-        float(style.droop), SHEET_BAND_M, gather, wp.array(tie_of, dtype=wp.int32), _vec3(ties), wp.vec3(*tail),
-        *_face_box(body, style.clear_face),
-        _f32(rng.uniform(0.01, 0.028, n_guides)), _f32((np.arange(n_guides) % 3) * 2.0 * np.pi / 3.0),
-    ], outputs=[guides])
-    guide_np = guides.numpy()
-    arcs = np.concatenate([np.zeros((n_guides, 1)), np.cumsum(np.linalg.norm(np.diff(guide_np, axis=1), axis=2), axis=1)], axis=1)
+    with phases("guides"):  # one length (the longest a child may take), small steps
+        guide_length = length * (1.0 + style.length_spread)
+        guide_points = int(min(160, max(points_per_strand(density, length, style.curl), np.ceil(guide_length / GUIDE_STEP_M) + 1)))
+        ties = tie_points(body, style.gather) if style.gather != "none" else np.zeros((1, 3))
+        guide_side = _sides(guide_roots.points, style)
+        tie_of = (guide_side < 0).astype(np.int32) if style.gather == "braids" else np.zeros(n_guides, dtype=np.int32)
+        tail = np.array([0.0, -0.55, -0.83]) if style.gather != "braids" else np.array([0.0, -1.0, -0.15])
+        tail /= np.linalg.norm(tail)
+        guides = wp.zeros((n_guides, guide_points), dtype=wp.vec3)
+        wp.launch(grow_guides, dim=n_guides, inputs=[
+            *colliders.args(),
+            _vec3(guide_roots.points), _vec3(_first_directions(guide_roots, style, body)),
+            _f32(np.full(n_guides, guide_length)), _f32(rng.uniform(*style.volume_m, n_guides)),
+            float(style.droop), SHEET_BAND_M, gather, wp.array(tie_of, dtype=wp.int32), _vec3(ties), wp.vec3(*tail),
+            *_face_box(body, style.clear_face),
+            _f32(rng.uniform(0.01, 0.028, n_guides)), _f32((np.arange(n_guides) % 3) * 2.0 * np.pi / 3.0),
+        ], outputs=[guides])
+        guide_np = guides.numpy()
+        arcs = np.concatenate([np.zeros((n_guides, 1)), np.cumsum(np.linalg.norm(np.diff(guide_np, axis=1), axis=2), axis=1)], axis=1)
 
-    nearest, weights = _nearest_guides(child_roots.points, guide_roots.points, _sides(child_roots.points, style), guide_side)
-    if style.gather != "none":  # gathered guides cross and coil: blending them would cut corners
-        weights = np.eye(NEAREST_GUIDES)[np.zeros(count, dtype=np.int64)]
-    else:
-        weights = _similar_weights(guide_np, nearest, weights)
-    curl = CURLS[style.curl]
-    points = points_per_strand(density, length, style.curl)
-    if style.gather != "none":  # coils and weaves need the guides' finer steps
-        points = guide_points
-    child_lengths = length * (1.0 + rng.uniform(-style.length_spread, style.length_spread, count))
-    children = wp.zeros((count, points), dtype=wp.vec3)
-    wp.launch(interpolate_children, dim=count, inputs=[
-        *colliders.args(), guides, _f32(arcs), _vec3(child_roots.points), _vec3(child_roots.normals),
-        wp.array(nearest.astype(np.int32), dtype=wp.int32), _f32(weights), _f32(child_lengths),
-        _f32(rng.uniform(*curl.radius_m, count)), _f32(rng.uniform(*curl.period_m, count)),
-        _f32(rng.uniform(0.0, 2.0 * np.pi, count)), *_face_box(body, style.clear_face),
-        float(style.clump), float(style.rope_radius_m), float(style.frizz_m),
-        CHILD_CLEARANCE_M, SHEET_BAND_M, int(seed) & 0x7FFFFFFF,
-    ], outputs=[children])
-    color = spec.color_rgb
+    with phases("children"):
+        nearest, weights = _nearest_guides(child_roots.points, guide_roots.points, _sides(child_roots.points, style), guide_side)
+        if style.gather != "none":  # gathered guides cross and coil: blending them would cut corners
+            weights = np.eye(NEAREST_GUIDES)[np.zeros(count, dtype=np.int64)]
+        nearest, weights = wp.array(nearest.astype(np.int32), dtype=wp.int32), _f32(weights)
+        if style.gather == "none":
+            wp.launch(shape_similar_weights, dim=count, inputs=[guides, nearest, SIMILAR_SHAPE_M], outputs=[weights])
+        curl = CURLS[style.curl]
+        points = points_per_strand(density, length, style.curl)
+        if style.gather != "none":  # coils and weaves need the guides' finer steps
+            points = guide_points
+        child_lengths = length * (1.0 + rng.uniform(-style.length_spread, style.length_spread, count))
+        children = wp.zeros((count, points), dtype=wp.vec3)
+        wp.launch(interpolate_children, dim=count, inputs=[
+            *colliders.args(), guides, _f32(arcs), _vec3(child_roots.points), _vec3(child_roots.normals),
+            nearest, weights, _f32(child_lengths),
+            _f32(rng.uniform(*curl.radius_m, count)), _f32(rng.uniform(*curl.period_m, count)),
+            _f32(rng.uniform(0.0, 2.0 * np.pi, count)), *_face_box(body, style.clear_face),
+            float(style.clump), float(style.rope_radius_m), float(style.frizz_m),
+            CHILD_CLEARANCE_M, SHEET_BAND_M, int(seed) & 0x7FFFFFFF,
+        ], outputs=[children])
     return [
-        _groom("Scalp", children.numpy(), child_lengths, child_roots, color, rng, "render", "scalp"),
-        _groom("ScalpGuides", guide_np, np.full(n_guides, guide_length), guide_roots, color, rng, "guide", "scalp"),
+        _Grown("Scalp", children, child_lengths, child_roots, "render", "scalp"),
+        _Grown("ScalpGuides", guides, np.full(n_guides, guide_length), guide_roots, "guide", "scalp"),
     ]
 
 
-def _face_groom(name: str, kind: FaceGroom, spec: HairSpec, body: Body, colliders: _Colliders, count: int,
-                rng: np.random.Generator) -> Groom:
+def _face_groom(name: str, kind: FaceGroom, body: Body, colliders: _Colliders, count: int, rng: np.random.Generator,
+                phases: _Phases) -> _Grown:
     import warp as wp
 
     from tailor_warp.kernels.hair import GATHER_NONE, grow_guides
 
-    faces = np.unique(np.concatenate([region_faces(body, r) for r in kind.regions]))
-    roots = poisson_disk_roots(body.vertices, body.faces, faces, count, rng)
-    roots = _outside_inner_parts(roots, colliders)
-    count = len(roots.points)
-    lengths = kind.length_m * (1.0 + rng.uniform(-kind.length_spread, kind.length_spread, count))
-    n_points = 4 if kind.length_m < 0.005 else (6 if kind.length_m < 0.02 else 10)
-    out = wp.zeros((count, n_points), dtype=wp.vec3)
-    zeros = np.zeros(count)
-    wp.launch(grow_guides, dim=count, inputs=[
-        *colliders.args(), _vec3(roots.points), _vec3(_face_directions(roots, kind, body)), _f32(lengths),
-        _f32(np.full(count, FACE_CLEARANCE_M)), float(kind.droop), SHEET_BAND_M, GATHER_NONE,
-        wp.zeros(count, dtype=wp.int32), _vec3(np.zeros((1, 3))), wp.vec3(0.0, -1.0, 0.0), *_face_box(body, False),
-        _f32(zeros), _f32(zeros),
-    ], outputs=[out])
-    region = "brow" if name == "Eyebrows" else "face"
-    color = spec.color_rgb
-    return _groom(name, out.numpy(), lengths, roots, color, rng, "render", region)
+    with phases("roots"):
+        faces = np.unique(np.concatenate([region_faces(body, r) for r in kind.regions]))
+        roots = poisson_disk_roots(body.vertices, body.faces, faces, count, rng, device=colliders.device)
+        roots = _outside_inner_parts(roots, colliders)
+        count = len(roots.points)
+    with phases("guides"):
+        lengths = kind.length_m * (1.0 + rng.uniform(-kind.length_spread, kind.length_spread, count))
+        n_points = 4 if kind.length_m < 0.005 else (6 if kind.length_m < 0.02 else 10)
+        out = wp.zeros((count, n_points), dtype=wp.vec3)
+        zeros = np.zeros(count)
+        wp.launch(grow_guides, dim=count, inputs=[
+            *colliders.args(), _vec3(roots.points), _vec3(_face_directions(roots, kind, body)), _f32(lengths),
+            _f32(np.full(count, FACE_CLEARANCE_M)), float(kind.droop), SHEET_BAND_M, GATHER_NONE,
+            wp.zeros(count, dtype=wp.int32), _vec3(np.zeros((1, 3))), wp.vec3(0.0, -1.0, 0.0), *_face_box(body, False),
+            _f32(zeros), _f32(zeros),
+        ], outputs=[out])
+    return _Grown(name, out, lengths, roots, "render", "brow" if name == "Eyebrows" else "face")
 
 
 def _outside_inner_parts(roots: Roots, colliders: _Colliders) -> Roots:
@@ -317,22 +383,23 @@ def _outside_inner_parts(roots: Roots, colliders: _Colliders) -> Roots:
     return Roots(roots.points[keep], roots.faces[keep], roots.normals[keep])
 
 
-def _groom(name: str, points: np.ndarray, lengths: np.ndarray, roots: Roots, color, rng: np.random.Generator,
-           purpose: str, region: str) -> Groom:
+def _groom(grown: _Grown, color, rng: np.random.Generator) -> Groom:
+    """The finished groom on the host: points, tapered widths, pigment per strand."""
+    points = grown.points.numpy()
     melanin, redness = melanin_from_color(color)
     jitter = rng.normal(1.0, 0.04, len(points))  # strand-to-strand pigment variation (est.)
     taper = np.linspace(1.0, TIP_WIDTH_FRACTION, points.shape[1])
     return Groom(
-        name=name,
+        name=grown.name,
         points=points.astype(np.float32),
-        lengths=np.asarray(lengths, dtype=np.float32),
-        root_faces=roots.faces,
+        lengths=np.asarray(grown.lengths, dtype=np.float32),
+        root_faces=grown.roots.faces,
         widths=(ROOT_WIDTH_M * taper).astype(np.float32),
         color_rgb=tuple(float(c) for c in color),
         melanin=np.clip(melanin * jitter, 0.0, 1.0).astype(np.float32),
         melanin_redness=np.full(len(points), redness, dtype=np.float32),
-        purpose=purpose,
-        region=region,
+        purpose=grown.purpose,
+        region=grown.region,
     )
 
 
@@ -349,18 +416,6 @@ def _face_box(body: Body, clear: bool) -> tuple:
     lo = wp.vec3(-1.8 * f.drop, float(f.nose[1]) - 1.4 * f.drop, eyes_z - 1.5 * f.drop)
     hi = wp.vec3(1.8 * f.drop, f.eye_y + 0.5 * f.drop, 1.0)
     return lo, hi
-
-
-def _trimmed(points: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """Strands resampled to their target lengths (see ``kernels.hair.trimmed_to_length``)."""
-    import warp as wp
-
-    from tailor_warp.kernels.hair import trimmed_to_length
-
-    out = wp.zeros(points.shape[:2], dtype=wp.vec3)
-    wp.launch(trimmed_to_length, dim=points.shape[0], inputs=[wp.array(points.astype(np.float32), dtype=wp.vec3), _f32(lengths)],
-              outputs=[out])
-    return out.numpy()
 
 
 def _sides(points: np.ndarray, style: HairStyle) -> np.ndarray:
@@ -385,23 +440,12 @@ def _nearest_guides(roots: np.ndarray, guide_roots: np.ndarray, sides: np.ndarra
         if len(pool) == 0:
             pool = np.arange(len(guide_roots))
         k = min(NEAREST_GUIDES, len(pool))
-        d, i = cKDTree(guide_roots[pool]).query(roots[mine], k=k)
+        d, i = cKDTree(guide_roots[pool]).query(roots[mine], k=k, workers=-1)
         d, i = d.reshape(len(mine), k), i.reshape(len(mine), k)
         nearest[mine] = pool[np.pad(i, ((0, 0), (0, NEAREST_GUIDES - k)), mode="edge")]
         distance[mine] = np.pad(d, ((0, 0), (0, NEAREST_GUIDES - k)), mode="edge")
     weights = 1.0 / (distance + 1e-4) ** 2
     return nearest, weights / weights.sum(axis=1, keepdims=True)
-
-
-def _similar_weights(guides: np.ndarray, nearest: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Blend weights that fade guides whose shape differs from the nearest guide's (HAAR's "mixed"
-    interpolation): a child between a guide falling in front of the shoulder and one falling
-    behind it follows its nearest guide instead of cutting through the shoulder between them."""
-    shape = guides - guides[:, :1]
-    differ = np.stack([np.linalg.norm(shape[nearest[:, k]] - shape[nearest[:, 0]], axis=2).mean(axis=1)
-                       for k in range(nearest.shape[1])], axis=1)
-    similar = weights * np.exp(-((differ / SIMILAR_SHAPE_M) ** 2))
-    return similar / similar.sum(axis=1, keepdims=True)
 
 
 def _tangent(normals: np.ndarray, direction: np.ndarray) -> np.ndarray:

@@ -1,11 +1,10 @@
 """Strand roots: Poisson-disk samples on a region of the body surface, from the spec's seed.
 
-Candidates are drawn area-uniformly on the region's triangles; a maximal independent set of them
-under the disk radius (every kept pair at least ``r`` apart, every dropped candidate within ``r``
-of a kept one) is found by parallel rounds of random priorities (Luby's algorithm) on the
-KD-tree's neighbour pairs. That is a Poisson-disk set (dart throwing with the same radius keeps
-the same property) that numpy computes in a few vectorised rounds, and it is deterministic given
-the generator, unlike libigl's ``blue_noise``.
+Candidates are drawn area-uniformly on the region's triangles; a maximal subset of them under the
+disk radius (every kept pair at least ``r`` apart, every dropped candidate within ``r`` of a kept
+one) is what dart throwing in a random order keeps. It is found in parallel rounds on the device
+(``kernels.hair.disk_first_in_rank`` and ``disk_decide`` on a Warp hash grid), with ranks drawn
+from the generator, so it is deterministic given the generator, unlike libigl's ``blue_noise``.
 """
 
 from __future__ import annotations
@@ -18,6 +17,7 @@ import numpy as np
 CANDIDATES_PER_ROOT = 4
 # kept points per r^2 of area in a maximal Poisson-disk set (about 1 / (0.55 r^2), measured)
 PACKING = 1.8
+CHECK_EVERY = 4  # Luby rounds between reads of the undecided count
 
 
 @dataclass
@@ -30,7 +30,7 @@ class Roots:
 
 
 def poisson_disk_roots(vertices: np.ndarray, faces: np.ndarray, region: np.ndarray, count: int, rng: np.random.Generator,
-                       keep: Callable[[np.ndarray], np.ndarray] | None = None) -> Roots:
+                       keep: Callable[[np.ndarray], np.ndarray] | None = None, device: str = "cpu") -> Roots:
     """``count`` roots on the triangles ``region`` (indices into ``faces``), about evenly spaced.
 
     ``keep(points)`` gives each candidate's probability of being kept (a density map in [0, 1]);
@@ -53,10 +53,10 @@ def poisson_disk_roots(vertices: np.ndarray, faces: np.ndarray, region: np.ndarr
     accept = rng.random(n) < weight
     points, face_pick, bary = points[accept], face_pick[accept], bary[accept]
     radius = np.sqrt(total * kept_share / (PACKING * count * 1.1))
-    chosen = _maximal_disk_set(points, radius, rng)
+    chosen = _maximal_disk_set(points, radius, rng, device)
     if len(chosen) < count:  # too sparse for the count: shrink the disk once
         radius *= np.sqrt(len(chosen) / (count * 1.15))
-        chosen = _maximal_disk_set(points, radius, rng)
+        chosen = _maximal_disk_set(points, radius, rng, device)
     chosen = chosen[:count]  # a random subset of a disk set is still a disk set
     if len(chosen) < count:
         rest = np.setdiff1d(np.arange(len(points)), chosen)
@@ -68,23 +68,31 @@ def poisson_disk_roots(vertices: np.ndarray, faces: np.ndarray, region: np.ndarr
     return Roots(points[chosen], body_faces.astype(np.int64), normal)
 
 
-def _maximal_disk_set(points: np.ndarray, radius: float, rng: np.random.Generator) -> np.ndarray:
+def _maximal_disk_set(points: np.ndarray, radius: float, rng: np.random.Generator, device: str) -> np.ndarray:
     """Indices of a maximal subset of ``points`` no two closer than ``radius``, in random order."""
-    from scipy.spatial import cKDTree
+    import warp as wp
 
-    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
-    priority = rng.permutation(len(points))
-    undecided = np.ones(len(points), dtype=bool)
-    selected = np.zeros(len(points), dtype=bool)
-    while undecided.any():
-        live = pairs[undecided[pairs[:, 0]] & undecided[pairs[:, 1]]]
-        beaten = np.zeros(len(points), dtype=bool)
-        a, b = live[:, 0], live[:, 1]
-        beaten[np.where(priority[a] > priority[b], a, b)] = True
-        new = undecided & ~beaten
-        selected |= new
-        undecided &= ~new
-        near = pairs[new[pairs[:, 0]] | new[pairs[:, 1]]]
-        undecided[near.ravel()] = False
-    chosen = np.flatnonzero(selected)
-    return chosen[np.argsort(priority[chosen])]
+    from tailor_warp.kernels.hair import DISK_KEPT, disk_decide, disk_first_in_rank
+
+    rank = rng.permutation(len(points))
+    # candidates in grid-cell order, so the neighbours a thread reads lie together in memory (3x on the CPU)
+    cell = np.floor(points / radius).astype(np.int64)
+    order = np.lexsort((cell[:, 2], cell[:, 1], cell[:, 0]))
+    p = wp.array(points[order].astype(np.float32), dtype=wp.vec3, device=device)
+    ranks = wp.array(rank[order].astype(np.int32), dtype=wp.int32, device=device)
+    grid = wp.HashGrid(128, 128, 128, device=device)
+    grid.build(p, float(radius))
+    state = wp.zeros(len(points), dtype=wp.int32, device=device)
+    first = wp.zeros(len(points), dtype=wp.int32, device=device)
+    undecided = wp.zeros(1, dtype=wp.int32, device=device)
+    done = False
+    while not done:  # every round keeps at least the first-ranked undecided candidate
+        for round_ in range(CHECK_EVERY):  # rounds past the end are no-ops; reading the count waits for the device
+            if round_ == CHECK_EVERY - 1:  # the count read is the last round's
+                undecided.zero_()
+            wp.launch(disk_first_in_rank, len(points), inputs=[grid.id, p, ranks, float(radius), state], outputs=[first],
+                      device=device)
+            wp.launch(disk_decide, len(points), inputs=[grid.id, p, float(radius), first, state, undecided], device=device)
+        done = int(undecided.numpy()[0]) == 0
+    chosen = order[np.flatnonzero(state.numpy() == DISK_KEPT)]
+    return chosen[np.argsort(rank[chosen])]
