@@ -298,7 +298,7 @@ def _time_solvers(n_vertices: int) -> dict:
         chol = solver(n, rows, cols, torch.as_tensor(a.data, dtype=dtype), cholespy.MatrixType.COO)
         row[f"{name}_factor_ms"] = 1000 * (time.perf_counter() - start)
         bt, xt = torch.as_tensor(b_next, dtype=dtype), torch.empty(n, 3, dtype=dtype)
-        row[f"{name}_solve_ms"] = _best_ms(lambda: chol.solve(bt, xt))
+        row[f"{name}_solve_ms"] = _best_ms(lambda chol=chol, bt=bt, xt=xt: chol.solve(bt, xt))
         if exact is None:
             exact = xt.double().numpy().copy()
         else:
@@ -313,7 +313,8 @@ def _time_solvers(n_vertices: int) -> dict:
     if n_vertices > CG_MAX_VERTICES:
         return row  # CG takes minutes per solve beyond this size (2 minutes at 40k vertices)
     csr = a.tocsr()
-    jacobi = spla.LinearOperator((n, n), matvec=lambda x, d=1.0 / csr.diagonal(): d * x)
+    inverse_diagonal = 1.0 / csr.diagonal()
+    jacobi = spla.LinearOperator((n, n), matvec=lambda x: inverse_diagonal * x)
     x_prev = lu.solve(b)
     iterations = [0]
 

@@ -22,12 +22,13 @@ Neighbour searches, per device (``search``):
   work, and Warp's CPU backend is one thread); closest points from libigl's AABB tree
   (``igl.AABB``) built once per body and queried every step.
 - ``"torch"`` (the CUDA reference, any torch device): Chamfer neighbours by chunked brute force
-  (``torch.cdist``, a GEMM per chunk, its 4 nearest re-measured exactly); closest points by a certified prefilter: a
-  lower bound ``|p - c_T| - r_T`` on the distance to every triangle (c_T its centroid, r_T its
-  farthest corner from it, one ``torch.cdist`` GEMM), the exact point-triangle distance to the
-  ``candidates`` triangles of smallest bound, and every point whose best distance is not below
-  the next bound searched again with 32 times as many (then all triangles), so the result is
-  exact. Points deep inside, equidistant from a whole ring of the body, take the wider searches.
+  (``torch.cdist``, a GEMM per chunk, its 4 nearest re-measured exactly); closest points by a
+  certified prefilter: a lower bound ``|p - c_T| - r_T`` on the distance to every triangle (c_T
+  its centroid, r_T its farthest corner from it, one ``torch.cdist`` GEMM), the exact
+  point-triangle distance to the ``candidates`` triangles of smallest bound, and every point
+  whose best distance is not below the next bound searched again with 32 times as many (then all
+  triangles), so the result is exact. Points deep inside, equidistant from a whole ring of the
+  body, take the wider searches.
 """
 
 from __future__ import annotations
@@ -106,7 +107,7 @@ class FeatureNormals:
     normals: torch.Tensor  # (F, 7, 3)
 
     @staticmethod
-    def of(vertices: np.ndarray, faces: np.ndarray, device: torch.device, dtype: torch.dtype) -> "FeatureNormals":
+    def of(vertices: np.ndarray, faces: np.ndarray, device: torch.device, dtype: torch.dtype) -> FeatureNormals:
         import igl
 
         v, f = np.ascontiguousarray(vertices, dtype=np.float64), np.ascontiguousarray(faces, dtype=np.int64)
@@ -116,8 +117,7 @@ class FeatureNormals:
         nf = len(f)
         edges = edge_n[emap.reshape(3, nf).T]  # face-edge k of face f is emap[f + k * F], opposite corner k
         table = np.concatenate([face_n[:, None], vertex_n[f], edges], axis=1)
-        as_t = lambda x, dt=dtype: torch.as_tensor(x, dtype=dt, device=device)  # noqa: E731
-        return FeatureNormals(as_t(v), as_t(f, torch.long), as_t(table))
+        return FeatureNormals(*(torch.as_tensor(x, dtype=t, device=device) for x, t in ((v, dtype), (f, torch.long), (table, dtype))))
 
     def signed_distance(self, p: torch.Tensor, closest: torch.Tensor, face: torch.Tensor, feature: torch.Tensor) -> torch.Tensor:
         """d = sign(n . (p - c)) |p - c| with n the pseudo-normal of the closest feature (>= 0 outside)."""
