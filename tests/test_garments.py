@@ -304,7 +304,7 @@ def test_cli_lists_and_builds_templates(bodies, tmp_path):
 # ----------------------------------------------------------------------------- one meaning per word
 
 def test_every_fit_word_has_one_meaning_and_one_spelling():
-    from tailor_warp.garments import words
+    from tailor_warp import words
     from tailor_warp.spec import FIT_WORDS
 
     assert {k: set(v) for k, v in words.TABLES.items()} == {k: set(v) for k, v in FIT_WORDS.items()}
@@ -334,8 +334,8 @@ def test_a_flare_word_is_not_applied_twice():
     is asked the ratio that brings it to "full"."""
     from tailor_warp.body import build_body
     from tailor_warp.fit.targets import resolve_targets
-    from tailor_warp.garments.words import FLARE
     from tailor_warp.template_library import find_template
+    from tailor_warp.words import FLARE
 
     body = build_body()
     (cut_full,) = resolve_targets({"flare": "full"}, body, {"flare": 1.0}, {"flare": FLARE["full"]})

@@ -11,7 +11,7 @@ vocabulary is ``tailor_warp.spec.FIT_WORDS``) and numbers in centimetres (``leng
 - ``flare``: the hem circumference over the incoming garment's.
 - ``neckline_depth``: how far the neck opening sits below the neck base at the centre front.
 
-What a word means is :mod:`tailor_warp.garments.words`, the table the pattern grading reads too,
+What a word means is :mod:`tailor_warp.words`, the table the pattern grading reads too,
 so a graded garment comes in on its targets and the fit corrects only the residual. Deltas are relative to the garment as it comes in (the retargeted template), measured by
 :mod:`tailor_warp.fit.measure`.
 """
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tailor_warp.garments import words
+from tailor_warp import words
 from tailor_warp.types import Body
 
 

@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 
+from tailor_warp import words
 from tailor_warp.errors import InvalidParameterError, check_range, unknown_name_error
-from tailor_warp.garments import words
 from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, curve, line
 from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
@@ -27,13 +27,13 @@ MAX_SPREAD = 0.95  # a cone flatter than this would stand out from the body like
 
 
 def hem_height(sizes: Sizes, level: str, offset: float) -> float:
-    """The hem's height above the floor: the length word ``level`` (:mod:`~tailor_warp.garments.words`)
+    """The hem's height above the floor: the length word ``level`` (:mod:`~tailor_warp.words`)
     moved ``offset`` lower (longer)."""
     return max(words.hem_height(_heights(sizes), level) - offset, words.FLOOR_CLEARANCE)
 
 
 def _heights(sizes: Sizes) -> dict[str, float]:
-    """The body's heights as :mod:`~tailor_warp.garments.words` names them."""
+    """The body's heights as :mod:`~tailor_warp.words` names them."""
     h = sizes.heights
     return {"ankle_height": h["ankle"], "knee_height": h["knee"], "crotch_height": h["crotch"], "hip_height": h["hip"],
             "waist_height": h["waist"], "bust_height": h["chest"]}
@@ -127,7 +127,7 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
 def _arm_length(sizes: Sizes, sleeve: str) -> float:
     """How far down the arm axis (from the shoulder joint, over the elbow) the cuff of ``sleeve`` sits.
 
-    The word's arc length runs from the top of the shoulder (:mod:`~tailor_warp.garments.words`);
+    The word's arc length runs from the top of the shoulder (:mod:`~tailor_warp.words`);
     on the upper arm it is the projection onto the shoulder-top-to-elbow bone, beyond the elbow
     both run down the same forearm.
     """
@@ -334,7 +334,7 @@ def checked_design(template: str, defaults: dict, design: dict | None) -> dict:
     """``defaults`` overridden by ``design``, with unknown names, words and out-of-range numbers rejected.
 
     ``length`` and ``sleeve`` are words; ``ease`` and ``flare`` may be words too
-    (:mod:`~tailor_warp.garments.words`) and become the pattern's numbers: the girth ease that
+    (:mod:`~tailor_warp.words`) and become the pattern's numbers: the girth ease that
     stands the word's distance off the body, and the flare. A ``neckline`` word stays a word until
     the pattern is drawn on a body (:func:`top`).
     """
