@@ -1,8 +1,9 @@
-"""Mesh topology that neither libigl nor trimesh gives as one call, on plain (F, 3) arrays.
+"""Mesh topology and measures that neither libigl nor trimesh gives as one call, on plain arrays.
 
 trimesh's ``face_adjacency`` drops edges shared by more than two faces, and libigl's
 ``triangle_triangle_adjacency`` keeps one neighbour per side; the losses and the fit report need
-every pair of faces meeting at an edge, non-manifold ones included.
+every pair of faces meeting at an edge, non-manifold ones included. The stretch of a triangle
+against its rest shape is read by the drape's checks and by the pattern re-flattening alike.
 """
 
 from __future__ import annotations
@@ -27,3 +28,30 @@ def edge_face_pairs(faces: np.ndarray) -> np.ndarray:
         for b in range(a + 1, c)
     ]
     return np.asarray(pairs, dtype=np.int32).reshape(-1, 2)
+
+
+def triangle_strain(rest: np.ndarray, deformed: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Largest principal stretch minus one (F,) of each triangle of ``deformed`` against ``rest`` (both (V, 3))."""
+    return corner_strain(np.asarray(rest, dtype=np.float64)[faces], np.asarray(deformed, dtype=np.float64)[faces])
+
+
+def corner_strain(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.ndarray:
+    """Largest principal stretch minus one (F,) of each triangle, from its deformation gradient.
+
+    ``rest_corners`` is (F, 3, 2) (a pattern) or (F, 3, 3), ``deformed_corners`` (F, 3, 3). Each
+    rest triangle gets a 2D orthonormal frame; ``F = [d1 d2] Dm^-1`` maps it onto the deformed
+    edges (3 x 2), and its largest singular value is the stretch along the most stretched direction.
+    """
+    r = np.asarray(rest_corners, dtype=np.float64)
+    if r.shape[-1] == 2:
+        r = np.concatenate([r, np.zeros(r.shape[:-1] + (1,))], axis=-1)
+    d = np.asarray(deformed_corners, dtype=np.float64)
+    e1, e2 = r[:, 1] - r[:, 0], r[:, 2] - r[:, 0]
+    u = e1 / np.linalg.norm(e1, axis=1, keepdims=True)
+    n = np.cross(e1, e2)
+    w = np.cross(n / np.linalg.norm(n, axis=1, keepdims=True), u)
+    dm = np.stack([np.stack([np.einsum("ij,ij->i", e1, u), np.einsum("ij,ij->i", e2, u)], -1),
+                   np.stack([np.einsum("ij,ij->i", e1, w), np.einsum("ij,ij->i", e2, w)], -1)], 1)  # (F, 2, 2)
+    ds = np.stack([d[:, 1] - d[:, 0], d[:, 2] - d[:, 0]], axis=-1)  # (F, 3, 2)
+    deformation = ds @ np.linalg.inv(dm)
+    return np.linalg.svd(deformation, compute_uv=False)[:, 0] - 1.0

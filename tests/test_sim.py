@@ -18,11 +18,11 @@ import warp as wp
 
 from tailor_warp.bench.sim import capsule_surface
 from tailor_warp.errors import InvalidParameterError
+from tailor_warp.mesh import triangle_strain
 from tailor_warp.sim import FABRICS, READY, DrapeSettings, fabric_named, simcheck
 from tailor_warp.sim.drape import Cloth, drape
 from tailor_warp.sim.fabrics import POISSON_RATIO, newton_cloth_params
 from tailor_warp.sim.intersections import edge_crossings, layer_crossings
-from tailor_warp.sim.metrics import triangle_strain
 from tailor_warp.types import Body, Garment, Skeleton
 
 FAST = DrapeSettings(frames=60)

@@ -21,6 +21,7 @@ import igl
 import numpy as np
 
 from tailor_warp.garments.sewing import garment_seams, panel_outlines, seam_length_mismatch
+from tailor_warp.mesh import triangle_strain
 from tailor_warp.types import Garment
 
 ARAP_ITERATIONS = 60  # local-global sweeps; the panels' strain stops falling well before
@@ -54,8 +55,6 @@ def vertex_of_uv(faces: np.ndarray, uv_faces: np.ndarray, n_uv: int) -> np.ndarr
 
 def pattern_strain(vertices: np.ndarray, faces: np.ndarray, uv_faces: np.ndarray, pattern_uv: np.ndarray) -> np.ndarray:
     """Largest principal stretch - 1 (F,) of each 3D triangle against its flat pattern triangle."""
-    from tailor_warp.sim.metrics import triangle_strain
-
     rest = np.column_stack([np.asarray(pattern_uv, dtype=np.float64), np.zeros(len(pattern_uv))])
     deformed = np.asarray(vertices, dtype=np.float64)[vertex_of_uv(faces, uv_faces, len(pattern_uv))]
     return triangle_strain(rest, deformed, np.asarray(uv_faces))

@@ -7,36 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from tailor_warp.mesh import corner_strain
 from tailor_warp.sim.intersections import body_crossings, self_intersections
 from tailor_warp.sim.report import Check
 from tailor_warp.sim.thresholds import Thresholds
-
-
-def triangle_strain(rest: np.ndarray, deformed: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Largest principal stretch minus one (F,) of each triangle of ``deformed`` against ``rest`` (both (V, 3))."""
-    return corner_strain(np.asarray(rest, dtype=np.float64)[faces], np.asarray(deformed, dtype=np.float64)[faces])
-
-
-def corner_strain(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.ndarray:
-    """Largest principal stretch minus one (F,) of each triangle, from its deformation gradient.
-
-    ``rest_corners`` is (F, 3, 2) (a pattern) or (F, 3, 3), ``deformed_corners`` (F, 3, 3). Each
-    rest triangle gets a 2D orthonormal frame; ``F = [d1 d2] Dm^-1`` maps it onto the deformed
-    edges (3 x 2), and its largest singular value is the stretch along the most stretched direction.
-    """
-    r = np.asarray(rest_corners, dtype=np.float64)
-    if r.shape[-1] == 2:
-        r = np.concatenate([r, np.zeros(r.shape[:-1] + (1,))], axis=-1)
-    d = np.asarray(deformed_corners, dtype=np.float64)
-    e1, e2 = r[:, 1] - r[:, 0], r[:, 2] - r[:, 0]
-    u = e1 / np.linalg.norm(e1, axis=1, keepdims=True)
-    n = np.cross(e1, e2)
-    w = np.cross(n / np.linalg.norm(n, axis=1, keepdims=True), u)
-    dm = np.stack([np.stack([np.einsum("ij,ij->i", e1, u), np.einsum("ij,ij->i", e2, u)], -1),
-                   np.stack([np.einsum("ij,ij->i", e1, w), np.einsum("ij,ij->i", e2, w)], -1)], 1)  # (F, 2, 2)
-    ds = np.stack([d[:, 1] - d[:, 0], d[:, 2] - d[:, 0]], axis=-1)  # (F, 3, 2)
-    deformation = ds @ np.linalg.inv(dm)
-    return np.linalg.svd(deformation, compute_uv=False)[:, 0] - 1.0
 
 
 def vertex_strain(faces: np.ndarray, strain: np.ndarray, n_vertices: int) -> np.ndarray:
