@@ -20,7 +20,8 @@ def avatar(tmp_path_factory):
 def test_a_failed_fit_is_written_beside_the_avatar_and_keeps_its_earlier_layer(avatar, capsys):
     """A fit that passes is the avatar's layer; ten iterations cannot reach the targets, so the refit
     exits 3 with one line per failed measure and is written beside the avatar as
-    ``garments/tshirt.failed.usdc``, while the avatar keeps the earlier garment and its report."""
+    ``garments/tshirt.failed.usdc``, which report.json's ``fit.tshirt`` names, while the avatar
+    keeps the earlier garment."""
     from tailor_warp.usd.garment import read_garments
     from tailor_warp.usd.stage import validation_errors
 
@@ -35,14 +36,13 @@ def test_a_failed_fit_is_written_beside_the_avatar_and_keeps_its_earlier_layer(a
 
     spec = json.dumps({"fit": {"length": "hip", "sleeve": "elbow"}})
     assert main([*base, "--iters", "10", "--spec", spec]) == 3
-    failed = capsys.readouterr().err.strip().splitlines()
+    *failed, where = capsys.readouterr().err.strip().splitlines()
     assert failed and all(line.startswith("tailor fit: tshirt failed: ") for line in failed)
+    assert where.endswith("tshirt.failed.usdc, not into the avatar")
     assert layer.read_bytes() == before  # the earlier layer, byte for byte
-    report = json.loads(report_path.read_text())
-    assert report["fit"]["tshirt"] == passed
-    failure = report["fit_failed"]["tshirt"]
+    failure = json.loads(report_path.read_text())["fit"]["tshirt"]
     assert failure["iterations"] == 10 and {t["kind"] for t in failure["targets"]} == {"hem_height", "sleeve_end"}
-    assert failure["passed"] is False and len(failure["failures"]) == len(failed) - 1  # and the line naming the file
+    assert failure["passed"] is False and len(failure["failures"]) == len(failed)
     (garment,) = read_garments(avatar)
     np.testing.assert_array_equal(garment.vertices, earlier.vertices)
     (beside,) = read_garments(failure["layer"])

@@ -9,9 +9,9 @@ gives the same garment, not a refit of a refit), fitted, settled on the body whe
 ``--no-settle`` skips it), and written as ``garments/<id>.usdc`` (a payload of the avatar);
 the fit report goes into ``report.json`` beside the avatar under ``fit.<id>``. A fit that fails a
 check (:mod:`tailor_warp.fit.verdict`) leaves the avatar as it was (its earlier ``<id>`` layer and
-``fit.<id>`` stay): the failed garment is written beside it, to be looked at, as
-``garments/<id>.failed.usdc`` (in no payload), its report under ``fit_failed.<id>``, and the
-command exits 3 with one line per failed check on stderr. ``--spec`` is a
+settle report stay): the failed garment is written beside it, to be looked at, as
+``garments/<id>.failed.usdc`` (in no payload; ``fit.<id>.layer`` names it), and the command exits
+3 with one line per failed check on stderr. ``--spec`` is a
 JSON object (inline or a file) holding a garment spec (``{"fit": {"length": "knee"}}``; template
 and category default to the template's) or a whole avatar spec, whose garment of that template is
 used. ``--guidance ism`` needs ``--model``, a local diffusers Stable Diffusion 3 folder.
@@ -54,9 +54,9 @@ def run(args: argparse.Namespace) -> int:
     from tailor_warp.errors import InvalidParameterError
     from tailor_warp.fit import FitSettings, fit_garment
     from tailor_warp.garments import build_garment, find_template
-    from tailor_warp.usd.garment import write_garment_layer
     from tailor_warp.report_file import update_report
     from tailor_warp.sim.fabrics import fabric_named
+    from tailor_warp.usd.garment import write_garment_layer
 
     info = find_template(args.template, args.library)  # an unknown name fails before anything is read
     spec = garment_spec(args.spec, info.name, info.category)
@@ -81,10 +81,10 @@ def run(args: argparse.Namespace) -> int:
         update_report(report_path, "settle", settled.to_dict(), item=fitted.name)
     if not report.passed:  # a failed check: exit 3, every failed measure on its own line
         layer = write_failed_garment(args.avatar, fitted)
-        update_report(report_path, "fit_failed", {**report.to_dict(), "layer": str(layer)}, item=fitted.name)
+        update_report(report_path, "fit", {**report.to_dict(), "layer": str(layer)}, item=fitted.name)
         for line in report.failures():
             print(f"tailor fit: {fitted.name} failed: {line}", file=sys.stderr)
-        print(f"tailor fit: {fitted.name} failed: written to {layer}; the avatar keeps its earlier layer", file=sys.stderr)
+        print(f"tailor fit: {fitted.name} written to {layer}, not into the avatar", file=sys.stderr)
         return 3
     layer = write_garment_layer(args.avatar, fitted, fabric=fabric_named(fitted.fabric))
     update_report(report_path, "fit", report.to_dict(), item=fitted.name)
