@@ -249,8 +249,8 @@ def time_side(side, samples: int, terms: list[str], warmup: int, steps: int) -> 
 
 
 def _kernel_figures(step, step_ms: float) -> dict:
-    """``kernel_ms`` (summed GPU kernel time of one step, from torch's profiler, Warp's kernels
-    included: CUPTI sees every launch), ``kernels`` (their count) and ``kernel_share`` of ``step_ms``."""
+    """``kernel_ms`` (summed GPU kernel time of one step, from torch's profiler, whose CUPTI trace
+    records Warp's launches beside torch's), ``kernels`` (their count) and ``kernel_share`` of ``step_ms``."""
     import torch
     from torch.profiler import ProfilerActivity, profile
 
