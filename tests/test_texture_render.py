@@ -1,5 +1,6 @@
 """The texture renderer and bake against independent references: libigl's ray caster, the analytic
-geometry of a cylinder, and the paper's weighting computed here by hand."""
+geometry of a cylinder, and the paper's weighting computed here by hand; on the CPU and, where
+Warp sees one, on cuda:0 (the renders and the bake then stay on the GPU)."""
 
 from __future__ import annotations
 
@@ -7,11 +8,13 @@ import igl
 import numpy as np
 import pytest
 import trimesh
+import warp as wp
 
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.texture import bake, equator_cameras, render_views, reproject, texel_map, view_weights
 
 RADIUS, HEIGHT, SEGMENTS, RINGS = 0.2, 0.6, 96, 24
+DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
 
 
 def _cylinder():
@@ -40,13 +43,14 @@ def _smooth_texture(size: int) -> np.ndarray:
     return np.stack([0.5 + 0.4 * np.sin(6 * x), 0.5 + 0.4 * np.cos(5 * y), 0.5 + 0.3 * np.sin(4 * (x + y))], -1)
 
 
-@pytest.fixture(scope="module")
-def cylinder_views():
+@pytest.fixture(scope="module", params=DEVICES)
+def cylinder_views(request):
     vertices, faces, uv, uv_faces = _cylinder()
     band = trimesh.creation.box(extents=(0.6, 0.1, 0.6))
     band.apply_translation((0.0, 0.3, 0.0))  # hides the heights 0.25..0.35 from every equator view
     cameras = equator_cameras(vertices.min(axis=0), vertices.max(axis=0), count=6, resolution=160)
-    renders = render_views(vertices, faces, uv, uv_faces, cameras, occluders=[(band.vertices, band.faces)], device="cpu")
+    renders = render_views(vertices, faces, uv, uv_faces, cameras, occluders=[(band.vertices, band.faces)],
+                           device=request.param)
     return (vertices, faces, uv, uv_faces), band, renders
 
 
@@ -73,9 +77,9 @@ def test_orthographic_views_match_libigl_ray_casts(cylinder_views):
 
 
 def test_perspective_hits_lie_on_their_pixel_rays(cylinder_views):
-    (vertices, faces, uv, uv_faces), _, _ = cylinder_views
+    (vertices, faces, uv, uv_faces), _, renders = cylinder_views
     camera = equator_cameras(vertices.min(axis=0), vertices.max(axis=0), count=4, resolution=96, perspective=True)[1]
-    render = render_views(vertices, faces, uv, uv_faces, [camera], device="cpu")[0]
+    render = render_views(vertices, faces, uv, uv_faces, [camera], device=renders[0].device)[0]
     points = render.position[render.mask].astype(np.float64)
     # on the cylinder's surface ...
     np.testing.assert_allclose(np.hypot(points[:, 0], points[:, 2]), RADIUS, atol=2e-3)
