@@ -254,8 +254,8 @@ def test_garment_layer_validates_and_reads_back(built, bodies, tmp_path):
 
     from tailor_warp.body import write_avatar
     from tailor_warp.sim.fabrics import fabric_named
-    from tailor_warp.usd.garment import read_garments, write_garment_layer
     from tailor_warp.usd import validation_errors
+    from tailor_warp.usd.garment import read_garments, write_garment_layer
 
     avatar = write_avatar(tmp_path, bodies["average"])
     shirt, trousers = built("tshirt"), built("trousers")
