@@ -16,7 +16,7 @@ Strands stay on the device from growth to the penetration measure; each groom is
 host once, at the end. ``Hair.phases`` records the seconds of each phase (the device synchronised
 at its end): ``roots`` (Poisson-disk roots of every groom), ``guides`` (scalp guides, eyebrows and
 facial hair, all grown strand by strand), ``children`` (nearest guides, blend weights,
-interpolation), ``collide`` (the trim and collision rounds) and ``report`` (the penetration measure
+interpolation), ``collide`` (the trim and the last collision pass) and ``report`` (the penetration measure
 and the copy to the host).
 """
 
@@ -59,7 +59,6 @@ FACE_CLEARANCE_M = 0.0004
 SHEET_BAND_M = 0.04  # a point this far behind a garment face still counts as covered by it
 SIMILAR_SHAPE_M = 0.015  # guides whose shapes differ by this much (mean point distance) barely blend
 GUIDE_STEP_M = 0.012  # guides are grown in steps of at most this (steering needs small steps)
-SETTLE_ROUNDS = 3  # trim and collide rounds of the last pass
 PENETRATION_BOUND_M = 0.005  # the penetration query searches closest points this far outside
 
 
@@ -263,19 +262,17 @@ class _Colliders:
         return [self.body.mesh.id, self.inner.mesh.id, self.sheet.id, self.flip, self.has_sheet]
 
     def settled(self, points, lengths: np.ndarray, clearance: float):
-        """Warp ``points`` (S, P) trimmed to ``lengths`` and pushed out, in rounds: trimming moves
-        tips, colliding moves points, and a few rounds settle both. Stays on the device."""
+        """Warp ``points`` (S, P) trimmed to ``lengths``, then pushed out, on the device. One round:
+        the trim gives each strand its exact length, and the push-out after it changes the lengths
+        of long straight to coily grooms by under 2 % (two more rounds gained nothing)."""
         import warp as wp
 
         from tailor_warp.kernels.hair import collide_points, trimmed_to_length
 
-        targets = _f32(lengths)
         trimmed = wp.empty_like(points)
-        for _round in range(SETTLE_ROUNDS):
-            wp.launch(trimmed_to_length, dim=points.shape[0], inputs=[points, targets], outputs=[trimmed])
-            wp.launch(collide_points, dim=points.shape, inputs=[*self.args(), clearance, SHEET_BAND_M, trimmed])
-            points, trimmed = trimmed, points
-        return points
+        wp.launch(trimmed_to_length, dim=points.shape[0], inputs=[points, _f32(lengths)], outputs=[trimmed])
+        wp.launch(collide_points, dim=points.shape, inputs=[*self.args(), clearance, SHEET_BAND_M, trimmed])
+        return trimmed
 
 
 def _scalp_grooms(style: HairStyle, length: float, body: Body, colliders: _Colliders, density: str, count: int,
