@@ -1,8 +1,10 @@
 """The ``tailor`` command.
 
-Each subcommand maps onto one stage and lives beside it, in a module with two functions:
+Each subcommand maps onto one stage and lives in a command module with two functions:
 ``add_arguments(parser)`` and ``run(args) -> int`` (the exit code). This file only dispatches,
-so stages stay independent and ``tailor --help`` imports nothing heavy.
+so stages stay independent and ``tailor --help`` imports nothing heavy. A command module sits at
+the top level (``<name>_command.py``) when its stage package's ``__init__`` loads Warp or scipy:
+importing ``tailor_warp.fit.command`` would run ``tailor_warp/fit/__init__`` first.
 
 Exit codes (docs/ARCHITECTURE.md): 0 success, 2 bad input (one line on stderr, no traceback), 3 a check ran
 and failed, 1 a bug.
@@ -26,12 +28,12 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "parse": ("tailor_warp.parse.command", "parse a prompt into an AvatarSpec (rules offline, or an LLM endpoint)"),
     "batch": ("tailor_warp.batch_command", "generate one avatar per prompt of a file, resumable, in parallel"),
     "body": ("tailor_warp.body.command", "build a body (Anny) and write it as a USD avatar"),
-    "templates": ("tailor_warp.garments.command", "list, build and import garment templates"),
-    "fit": ("tailor_warp.fit.command", "fit a template to an avatar's body (NJF; measurement or ISM guidance)"),
-    "simcheck": ("tailor_warp.sim.command", "drape the garments on the body with Newton cloth and certify them READY / NOT READY"),
+    "templates": ("tailor_warp.templates_command", "list, build and import garment templates"),
+    "fit": ("tailor_warp.fit_command", "fit a template to an avatar's body (NJF; measurement or ISM guidance)"),
+    "simcheck": ("tailor_warp.simcheck_command", "drape the garments on the body with Newton cloth and certify them READY / NOT READY"),
     "hair": ("tailor_warp.hair.command", "(re)groom an avatar: strands grown on the scalp and face, clear of body and garments"),
-    "pattern": ("tailor_warp.garments.pattern_command", "export a garment's sewing pattern as SVG and GarmentCode-style JSON"),
-    "texture": ("tailor_warp.texture.command", "retexture an avatar's garments: procedural fabrics or multi-view diffusion, in pattern UVs"),
+    "pattern": ("tailor_warp.pattern_command", "export a garment's sewing pattern as SVG and GarmentCode-style JSON"),
+    "texture": ("tailor_warp.texture_command", "retexture an avatar's garments: procedural fabrics or multi-view diffusion, in pattern UVs"),
     "export": ("tailor_warp.export.command", "write an avatar (body, garments, hair) as a glTF 2.0 binary (.glb)"),
     "gallery": ("tailor_warp.gallery.command", "write OUT/index.html: a static page of a batch's avatars, with 3D views"),
     "preview": ("tailor_warp.preview_command", "render the front/side/back preview sheet of an avatar folder (optionally at a drape time)"),

@@ -30,6 +30,12 @@ GARMENT_CATEGORIES: tuple[str, ...] = (UPPER, LOWER, FULL)
 # simcheck's fabric presets.
 PATTERNS: tuple[str, ...] = ("solid", "striped", "plaid", "polka-dot", "floral", "denim")
 MATERIALS: tuple[str, ...] = ("cotton", "denim", "silk", "knit", "leather", "wool")
+# What the procedural texturer can draw (``tailor texture --pattern``): a spec's pattern word maps
+# onto one of these. It lives here, not in the texture stage, so the command's --help loads no Warp.
+TEXTURE_KINDS: tuple[str, ...] = (
+    "solid", "stripes", "pinstripe", "gingham", "plaid", "polka-dot", "denim", "jersey", "ribbing",
+    "herringbone", "floral", "camouflage", "leather",
+)
 
 HAIR_STYLES: tuple[str, ...] = (
     "short", "straight", "wavy", "curly", "afro", "bob", "pixie", "buzz", "bald",

@@ -13,7 +13,7 @@ from tailor_warp.cli import COMMANDS, main
 
 
 def _tailor(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], check=False, capture_output=True, text=True)
 
 
 def test_version_prints_package_version():
@@ -46,6 +46,31 @@ def test_every_command_has_help(name):
     result = _tailor(name, "--help")
     assert result.returncode == 0, result.stderr
     assert "usage" in result.stdout
+
+
+HEAVY = ("warp", "torch", "pxr", "anny", "scipy", "igl")
+
+
+def _heavy_modules_after(argv: list[str]) -> list[str]:
+    """The heavy packages loaded by ``tailor <argv>``, run in a fresh interpreter."""
+    code = (
+        "import sys\nfrom tailor_warp.cli import main\n"
+        f"try:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
+        f"print(sorted(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return eval(proc.stderr.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_command_help_loads_no_heavy_package(name):
+    # --help must stay instant: a command module imports its stage inside run(), and a stage
+    # package's __init__ (which loads Warp and scipy) only then.
+    assert _heavy_modules_after([name, "--help"]) == []
+
+
+def test_tailor_parse_loads_no_warp():
+    assert _heavy_modules_after(["parse", "a tall man in a red shirt", "--json"]) == []
 
 
 @pytest.mark.parametrize("name", sorted(BENCHMARKS))

@@ -25,7 +25,8 @@ Public API:
 
 The garment layer's writer and reader are :func:`tailor_warp.usd.garment.write_garment_layer` and
 :func:`tailor_warp.usd.garment.read_garments`. Importing this package loads Warp (the
-relaxation's kernels) but not torch, so ``tailor templates list`` stays quick.
+relaxation's kernels), scipy and libigl but not torch; ``tailor templates`` and ``tailor pattern``
+(``tailor_warp/templates_command.py``, ``tailor_warp/pattern_command.py``) import it only in ``run``.
 """
 
 from __future__ import annotations

@@ -23,11 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tailor_warp.errors import InvalidParameterError, unknown_name_error
+from tailor_warp.spec import TEXTURE_KINDS
 
-KINDS: tuple[str, ...] = (
-    "solid", "stripes", "pinstripe", "gingham", "plaid", "polka-dot", "denim", "jersey", "ribbing",
-    "herringbone", "floral", "camouflage", "leather",
-)
 MATERIAL_ROUGHNESS = {"cotton": 0.85, "denim": 0.9, "silk": 0.35, "knit": 0.9, "leather": 0.5, "wool": 0.95}
 # Tartan thread colours by their customary letters (sRGB).
 SETT_COLORS: dict[str, tuple[float, float, float]] = {
@@ -66,8 +63,8 @@ class FabricDesign:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise unknown_name_error("texture pattern", self.kind, KINDS)
+        if self.kind not in TEXTURE_KINDS:
+            raise unknown_name_error("texture pattern", self.kind, TEXTURE_KINDS)
         if self.material not in MATERIAL_ROUGHNESS:
             raise unknown_name_error("texture material", self.material, MATERIAL_ROUGHNESS)
         if self.direction not in ("along", "across"):

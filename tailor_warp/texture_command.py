@@ -16,7 +16,7 @@ import json
 import logging
 
 from tailor_warp.errors import unknown_name_error
-from tailor_warp.texture.procedural import KINDS
+from tailor_warp.spec import TEXTURE_KINDS
 
 log = logging.getLogger(__name__)
 
@@ -26,7 +26,7 @@ BACKEND_CHOICES = ("procedural", "diffusers")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("avatar", help="an avatar folder or its avatar.usda")
     parser.add_argument("--garment", help="the garment's id (its layer's name); default: every garment")
-    parser.add_argument("--pattern", choices=KINDS, help="fabric pattern (default: what the garment's spec says)")
+    parser.add_argument("--pattern", choices=TEXTURE_KINDS, help="fabric pattern (default: what the garment's spec says)")
     parser.add_argument("--colors", nargs="+", metavar="COLOR", help="colour names or #rrggbb, the main colour first")
     parser.add_argument("--sett", help="tartan thread count for --pattern plaid, e.g. 'K4 R24 K24 Y4'")
     parser.add_argument("--backend", choices=BACKEND_CHOICES, default="procedural", help="texture generator")
