@@ -39,6 +39,7 @@ demo: install
 # (not `python -m pytest`) keeps the checkout root off sys.path: its kernels/ folder would shadow
 # the `kernels` package that transformers imports.
 test: install
+	@$(BIN)/ruff check . || exit 1
 	@$(BIN)/pytest $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests: failing on purpose"; exit 1; fi; exit $$rc
 

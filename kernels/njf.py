@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import cholespy
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 import torch
 import warp as wp
+from scipy.sparse import csgraph
 
 from tailor_warp.devices import resolve_device
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError

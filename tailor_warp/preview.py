@@ -298,7 +298,7 @@ def _check_meshes(meshes: list[PreviewMesh]) -> None:
 
 def _check_mesh(index: int, mesh: PreviewMesh) -> None:
     name = f"preview mesh {index}"
-    vertices, faces = checked_mesh(mesh.vertices, mesh.faces, name)
+    _vertices, faces = checked_mesh(mesh.vertices, mesh.faces, name)
     color = np.asarray(mesh.color, dtype=np.float64)
     if color.shape != (3,) or not (np.all(color >= 0.0) and np.all(color <= 1.0)):
         raise InvalidParameterError(f"{name}: color {mesh.color!r} is invalid: expected three numbers in [0, 1]")

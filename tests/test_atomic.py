@@ -22,10 +22,9 @@ def test_write_replaces_content(tmp_path):
 def test_failed_write_keeps_earlier_file_and_leaves_no_temporary(tmp_path):
     target = tmp_path / "layer.usda"
     write_text_atomic(target, "old")
-    with pytest.raises(RuntimeError):
-        with atomic_path(target) as tmp:
-            tmp.write_text("half")
-            raise RuntimeError("writer crashed")
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("writer crashed")
     assert target.read_text() == "old"
     assert os.listdir(tmp_path) == ["layer.usda"]
 

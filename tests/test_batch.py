@@ -107,7 +107,7 @@ def test_kill_mid_batch_then_resume_runs_every_prompt_exactly_once(tmp_path, cou
     latest = read_manifest(out)
     assert any(r["status"] == "running" for r in latest.values())  # jobs were cut off mid-run
 
-    resumed = subprocess.run(command, env=env, capture_output=True, text=True, timeout=120)
+    resumed = subprocess.run(command, env=env, check=False, capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
     latest = read_manifest(out)
     assert len(latest) == 6 and all(r["status"] == "done" for r in latest.values())

@@ -6,6 +6,8 @@ every test here after the first costs a fraction of a second per body.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
@@ -84,7 +86,7 @@ def test_landmarks_are_present_and_in_anatomical_order(adult):
             assert sign * marks[f"{stem}_{side}"][0] > 0.02
     y = {name: marks[name][1] for name in marks}
     order = ["ankle_left", "knee_left", "crotch", "hips", "waist", "bust", "shoulder_left", "neck_base", "nose", "crown"]
-    assert all(y[a] < y[b] for a, b in zip(order, order[1:])), {n: round(y[n], 3) for n in order}
+    assert all(y[a] < y[b] for a, b in itertools.pairwise(order)), {n: round(y[n], 3) for n in order}
     assert np.isclose(marks["crown"][1], adult.vertices[:, 1].max())
 
 
@@ -144,7 +146,7 @@ def test_measurements_are_plausible_for_an_adult(adult):
 
 def test_height_phenotype_sweep_gives_strictly_taller_bodies():
     heights = [build_body(BodySpec(phenotypes={"height": h})).measurements["height"] for h in np.linspace(0, 1, 5)]
-    assert all(b > a + 0.01 for a, b in zip(heights, heights[1:])), heights
+    assert all(b > a + 0.01 for a, b in itertools.pairwise(heights)), heights
 
 
 def test_weight_sweep_gives_strictly_larger_waist():
@@ -152,7 +154,7 @@ def test_weight_sweep_gives_strictly_larger_waist():
         build_body(BodySpec(phenotypes={"weight": w, "gender": 0.3})).measurements["waist_circumference"]
         for w in np.linspace(0, 1, 5)
     ]
-    assert all(b > a for a, b in zip(waists, waists[1:])), waists
+    assert all(b > a for a, b in itertools.pairwise(waists)), waists
 
 
 @pytest.mark.parametrize(

@@ -146,7 +146,7 @@ def test_library_round_trip_onto_another_body(body, tmp_path):
 
 
 def _tailor(*args):
-    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], capture_output=True, text=True, timeout=600)
+    return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], check=False, capture_output=True, text=True, timeout=600)
 
 
 @pytest.mark.parametrize("content", [b"", b"this is not a mesh\nat all\n"])

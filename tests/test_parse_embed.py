@@ -49,7 +49,7 @@ print(json.dumps({"template_accuracy": right / total}))
 
 
 def _run_outside_checkout(code: str, *args: str, cwd: Path) -> dict:
-    proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=cwd,
+    proc = subprocess.run([sys.executable, "-c", code, *args], check=False, capture_output=True, text=True, cwd=cwd,
                           env={"HF_HUB_OFFLINE": "1", "TRANSFORMERS_OFFLINE": "1", "PATH": "/usr/bin:/bin"}, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return json.loads(proc.stdout.strip().splitlines()[-1])

@@ -35,7 +35,7 @@ class Endpoint:
         endpoint = self
 
         class Handler(BaseHTTPRequestHandler):
-            def do_POST(self):  # noqa: N802 - http.server's naming
+            def do_POST(self):  # http.server's naming
                 body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
                 step = body["messages"][0]["content"].splitlines()[0].removeprefix("Step: ")
                 endpoint.requests.append({"path": self.path, "headers": dict(self.headers), "body": body, "step": step})

@@ -286,7 +286,7 @@ def test_cli_summary_and_warnings_on_stderr(capsys):
 
 
 def test_cli_empty_prompt_exits_2_with_one_line():
-    proc = subprocess.run([sys.executable, "-m", "tailor_warp.cli", "parse", ""], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "tailor_warp.cli", "parse", ""], check=False, capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "prompt is empty" in proc.stderr
 

@@ -20,7 +20,7 @@ from tailor_warp.pipeline import GenerateSettings, generate
 from tailor_warp.spec import AvatarSpec, BodySpec, GarmentSpec
 from tailor_warp.usd.stage import listed_layers, validation_errors
 
-QUICK = dict(fit_iterations=5, fit_samples=2000, sim_frames=55, settle=False, previews=False, progress=False)
+QUICK = {"fit_iterations": 5, "fit_samples": 2000, "sim_frames": 55, "settle": False, "previews": False, "progress": False}
 
 
 def _outfit(trousers_fit: dict | None = None) -> AvatarSpec:
@@ -83,7 +83,7 @@ def test_report_holds_spec_timings_metrics_and_versions(first):
 
 
 def test_changing_one_garment_reuses_the_body_and_the_other_garment(first, cache_dir, tmp_path):
-    out, _ = first
+    _out, _ = first
     summary = generate(_outfit({"ease": "loose"}), tmp_path / "second", seed=3,
                        settings=GenerateSettings(cache_dir=str(cache_dir), **QUICK))
     cached = summary["cached"]

@@ -161,7 +161,7 @@ def test_shading_keeps_each_mesh_base_colour():
     color = (0.8, 0.35, 0.1)
     image = render_view([PreviewMesh(square.vertices, square.faces, color)], "front", 40, 40, device="cpu")
     # Lighting scales linear RGB by one factor per pixel, so the channel ratios of the base colour survive.
-    linear = lambda c: np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)  # noqa: E731 - the sRGB curve
+    linear = lambda c: np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)  # the sRGB curve
     pixel = linear(image[20, 20] / 255.0)
     base = linear(np.asarray(color))
     np.testing.assert_allclose(pixel / pixel[0], base / base[0], atol=0.03)

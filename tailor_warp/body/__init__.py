@@ -68,15 +68,15 @@ def read_body(avatar_usda_path: str | Path) -> Body:
 
 
 __all__ = [
+    "age_years",
+    "anny_age",
+    "arms_down_pose",
     "build_body",
-    "write_avatar",
-    "read_body",
-    "pose_skeleton",
     "pose_body",
+    "pose_skeleton",
+    "read_body",
+    "rest_local",
     "skin_points",
     "transfer_skin_weights",
-    "rest_local",
-    "arms_down_pose",
-    "anny_age",
-    "age_years",
+    "write_avatar",
 ]

@@ -73,7 +73,7 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
     hip_g = sizes.girths["hip"] + ease
     hem_g = hip_g * max(1.0, design["flare"])
     levels, girths = _torso_girths(sizes, ease, design["waist_shaping"], hem_y, hem_g)
-    ring = lambda y: float(np.interp(y, levels, girths)) / 4.0  # noqa: E731 - a half panel is a quarter ring
+    ring = lambda y: float(np.interp(y, levels, girths)) / 4.0  # a half panel is a quarter ring
 
     # the shoulder seam as placed on the body, plus the length the panels need over the shoulders
     lift = shoulder_excess(sizes)
@@ -209,7 +209,7 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
     leg_girths = np.concatenate([[hem], leg_girths[above_hem]])
 
     def half(share: float, ext: float) -> list[Edge]:
-        v = lambda y: y - top_y  # noqa: E731 - panel v is height below the waist seam
+        v = lambda y: y - top_y  # panel v is height below the waist seam
         w_leg, w_hem = share * thigh, share * hem
         inner = -0.5 * w_leg  # the centre front/back line above the crotch
         outer_hip = max(0.5 * seat * share + inner, 0.5 * w_leg)
@@ -227,8 +227,8 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
     front_share, back_share = 0.45, 0.55
     hip_levels = np.array([crotch_y, hip_y, top_y])
     hip_girths = np.array([seat, seat, waist])
-    common = dict(part="leg", anchor="span", v0=top_y, levels=leg_levels, girths=leg_girths,
-                  hip_blend=(crotch_y - 0.02, hip_y), hip_levels=hip_levels, hip_girths=hip_girths)
+    common = {"part": "leg", "anchor": "span", "v0": top_y, "levels": leg_levels, "girths": leg_girths,
+              "hip_blend": (crotch_y - 0.02, hip_y), "hip_levels": hip_levels, "hip_girths": hip_girths}
     front = Panel("front_leg", half(front_share, 0.04),
                   Placement(turn=-0.5 * front_share, turn_end=0.5 * front_share, hip_turns=(0.0, 0.25), **common))
     back = Panel("back_leg", _flip(half(back_share, 0.07)),
@@ -273,7 +273,7 @@ def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
             line("fold", (0.0, top_y), (0.0, hem_y)),
         ]
 
-    common = dict(part="torso", anchor="span", levels=levels, girths=girths)
+    common = {"part": "torso", "anchor": "span", "levels": levels, "girths": girths}
     front = Panel("front", half(), Placement(turn=0.0, turn_end=0.25, **common), fold="fold")
     back = Panel("back", _flip(half()), Placement(turn=0.25, turn_end=0.5, **common), fold="fold")
     seams = [Seam(("front", "side"), ("back", "side"))]
@@ -284,8 +284,8 @@ def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
 def _arc(name: str, rho: float, a0: float, a1: float, apex: float) -> Edge:
     """A circular arc of radius ``rho`` around (0, ``apex``) from angle ``a0`` to ``a1`` (0 is straight
     down, positive toward +u), as a cubic Bézier (within 0.03 % of the circle for a quarter turn)."""
-    point = lambda a: np.array([rho * np.sin(a), apex - rho * np.cos(a)])  # noqa: E731
-    tangent = lambda a: np.array([np.cos(a), np.sin(a)])  # noqa: E731
+    point = lambda a: np.array([rho * np.sin(a), apex - rho * np.cos(a)])
+    tangent = lambda a: np.array([np.cos(a), np.sin(a)])
     handle = 4.0 / 3.0 * np.tan((a1 - a0) / 4.0) * rho
     return curve(name, point(a0), point(a0) + handle * tangent(a0), point(a1) - handle * tangent(a1), point(a1))
 
@@ -308,7 +308,7 @@ def _flared_skirt(name: str, category: str, design: dict, top_y: float, hem_y: f
         _arc("waist", rho_w, angle, 0.0, apex),
         line("fold", (0.0, top_y), (0.0, apex - rho_h)),
     ]
-    common = dict(part="torso", anchor="cone", apex=apex, apex_height=top_y + rho_w * np.sqrt(1.0 - spread**2), spread=spread)
+    common = {"part": "torso", "anchor": "cone", "apex": apex, "apex_height": top_y + rho_w * np.sqrt(1.0 - spread**2), "spread": spread}
     front = Panel("front", edges, Placement(turn=0.0, **common), fold="fold")
     back = Panel("back", _flip(edges), Placement(turn=0.5, **common), fold="fold")
     seams = [Seam(("front", "side"), ("back", "side"))]

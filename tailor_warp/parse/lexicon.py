@@ -7,6 +7,13 @@ lower-case phrases as they appear in prompts after ``tokens.normalize`` (hyphens
 
 from __future__ import annotations
 
+
+def _each(words: tuple[str, ...], blend: dict[str, float]) -> dict[str, dict[str, float]]:
+    """``blend`` under each of ``words``, a dict of its own per word (dict.fromkeys would share
+    one dict, so changing one word's blend would change them all)."""
+    return {word: dict(blend) for word in words}
+
+
 # --- body -----------------------------------------------------------------------------------
 
 # Anny's convention: gender 0 is male, 1 is female.
@@ -104,17 +111,17 @@ INTENSIFIERS: dict[str, float] = {
 # Ethnicity words -> Anny's african/asian/caucasian blend. Anny has only these three axes, so
 # other origins are approximated as blends of them; the parser warns when it does that.
 ETHNICITY_WORDS: dict[str, dict[str, float]] = {
-    **dict.fromkeys(
+    **_each(
         ("african", "black", "african-american", "nigerian", "kenyan", "ghanaian", "ethiopian", "somali",
          "senegalese", "congolese", "jamaican", "haitian", "sudanese"),
         {"african": 1.0},
     ),
-    **dict.fromkeys(
+    **_each(
         ("asian", "east-asian", "chinese", "japanese", "korean", "vietnamese", "thai", "filipino",
          "mongolian", "taiwanese", "indonesian", "malaysian", "cambodian"),
         {"asian": 1.0},
     ),
-    **dict.fromkeys(
+    **_each(
         ("caucasian", "white", "european", "scandinavian", "german", "french", "italian", "irish",
          "english", "british", "russian", "polish", "swedish", "norwegian", "dutch", "spanish", "greek",
          "nordic", "slavic"),
@@ -123,17 +130,17 @@ ETHNICITY_WORDS: dict[str, dict[str, float]] = {
 }
 # Approximations: origins Anny has no axis for, as blends of the three it has.
 ETHNICITY_BLENDS: dict[str, dict[str, float]] = {
-    **dict.fromkeys(("indian", "south-asian", "pakistani", "bangladeshi", "sri-lankan", "nepali"),
+    **_each(("indian", "south-asian", "pakistani", "bangladeshi", "sri-lankan", "nepali"),
                     {"caucasian": 0.55, "asian": 0.3, "african": 0.15}),
-    **dict.fromkeys(("hispanic", "latino", "latina", "latinx", "mexican", "brazilian", "colombian",
+    **_each(("hispanic", "latino", "latina", "latinx", "mexican", "brazilian", "colombian",
                      "peruvian", "puerto-rican"),
                     {"caucasian": 0.6, "asian": 0.2, "african": 0.2}),
-    **dict.fromkeys(("middle-eastern", "arab", "arabic", "persian", "iranian", "turkish", "egyptian",
+    **_each(("middle-eastern", "arab", "arabic", "persian", "iranian", "turkish", "egyptian",
                      "moroccan", "lebanese"),
                     {"caucasian": 0.85, "african": 0.1, "asian": 0.05}),
-    **dict.fromkeys(("native-american", "indigenous", "inuit", "polynesian", "hawaiian", "samoan", "maori"),
+    **_each(("native-american", "indigenous", "inuit", "polynesian", "hawaiian", "samoan", "maori"),
                     {"asian": 0.55, "caucasian": 0.3, "african": 0.15}),
-    **dict.fromkeys(("mixed-race", "biracial", "multiracial", "mixed"),
+    **_each(("mixed-race", "biracial", "multiracial", "mixed"),
                     {"african": 1 / 3, "asian": 1 / 3, "caucasian": 1 / 3}),
 }
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import socket
 import string
 import time
 import urllib.error
@@ -229,7 +228,7 @@ class ChatClient:
                 if exc.code != 429 and exc.code < 500:
                     raise LLMError(f"{url} answered HTTP {exc.code}: {detail}") from None
                 failure = f"HTTP {exc.code}"
-            except (TimeoutError, socket.timeout):
+            except TimeoutError:
                 failure = f"no answer within {opts.timeout_s:g} s"
             except urllib.error.URLError as exc:
                 failure = f"timed out after {opts.timeout_s:g} s" if isinstance(exc.reason, TimeoutError) else f"cannot reach {url}: {exc.reason}"
@@ -316,7 +315,7 @@ def _json_answer(content: str) -> Any:
 
 def _check_object(answer: Any, keys: set[str], step: str) -> None:
     if not isinstance(answer, dict):
-        raise ValueError(f"the {step} answer must be a JSON object, got {type(answer).__name__}")
+        raise TypeError(f"the {step} answer must be a JSON object, got {type(answer).__name__}")
     missing = keys - set(answer)
     if missing:
         raise ValueError(f"the {step} answer lacks {sorted(missing)}")

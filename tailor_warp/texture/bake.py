@@ -240,7 +240,7 @@ def _sample(views: _Views, v: int, point: wp.vec3, normal: wp.vec3, here: wp.vec
         cosine = wp.abs(wp.dot(normal, ray))
         slack = views.depth_slack + 2.0 * scale / wp.max(cosine, 0.25)
         st_slack = slack / views.meters_per_uv
-        total = float(0.0)  # noqa: UP018  a typed local, so Warp lets the loop add to it
+        total = float(0.0)  # a typed local, so Warp lets the loop add to it
         for corner in range(4):
             dr = corner // 2
             dc = corner - 2 * dr
@@ -274,8 +274,8 @@ def _bake_texels(views: _Views, face: wp.array(dtype=wp.int32), points: wp.array
     row = texel / size
     col = texel - row * size
     here = wp.vec2((float(col) + 0.5) / float(size), 1.0 - (float(row) + 0.5) / float(size))
-    front_back = float(0.0)  # noqa: UP018  typed locals, so Warp lets the loop add to them
-    sides = float(0.0)  # noqa: UP018
+    front_back = float(0.0)  # typed locals, so Warp lets the loop add to them
+    sides = float(0.0)
     for v in range(views.count):
         alpha, index, w = _sample(views, v, points[texel], normals[texel], here, k)
         if alpha >= 0.0:
@@ -310,9 +310,9 @@ def _point_weights(views: _Views, face: wp.array(dtype=wp.int32), points: wp.arr
     weight[n] = 0.0
     if face[n] < 0:
         return
-    total = float(0.0)  # noqa: UP018  typed locals, so Warp lets the loop add to them
-    front_back = float(0.0)  # noqa: UP018
-    mine = float(-1.0)  # noqa: UP018
+    total = float(0.0)  # typed locals, so Warp lets the loop add to them
+    front_back = float(0.0)
+    mine = float(-1.0)
     for v in range(views.count):
         alpha, _index, _w = _sample(views, v, points[n], normals[n], st[n], k)
         if alpha >= 0.0:
