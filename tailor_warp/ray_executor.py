@@ -80,6 +80,11 @@ class RayExecutor(Executor):
             local = {"num_cpus": max(1, round(workers * cpus_per_job))} if address is None else {}
             try:
                 ray.init(address=address or "local", include_dashboard=False, log_to_driver=False, **local)
+            except ray.exceptions.AuthenticationError as exc:
+                raise InvalidParameterError(
+                    f"ray address {address!r} refused this driver ({exc}): expected the cluster's token in RAY_AUTH_TOKEN "
+                    "or ~/.ray/auth_token (ray get-auth-token on the head prints it)"
+                ) from None
             except ConnectionError as exc:
                 raise InvalidParameterError(f"ray address {address!r} cannot be reached ({exc}): expected a running cluster") from None
         gpus = ray.cluster_resources().get("GPU", 0.0)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -25,8 +26,10 @@ pytest.importorskip("ray")
 TESTS = Path(__file__).parent
 BIN = Path(sys.executable).parent
 JOB = "test_batch_scratch:scratch_job"
-# the driver checks that the job's module imports, and the head's workers import it
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]), "RAY_USAGE_STATS_ENABLED": "0"}
+# the driver checks that the job's module imports, and the head's workers import it; Ray's releases
+# we install authenticate every connection with a token, one shared by the head and the drivers
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]), "RAY_USAGE_STATS_ENABLED": "0",
+       "RAY_AUTH_TOKEN": secrets.token_hex(32)}
 
 
 @pytest.fixture(scope="module")
@@ -161,3 +164,13 @@ def test_bad_ray_resources_are_refused_before_ray_starts(options, match):
 
     with pytest.raises(InvalidParameterError, match=match):
         ray_executor(**options)
+
+
+def test_a_driver_without_the_clusters_token_is_told_which_token(tmp_path, cluster):
+    prompts = tmp_path / "prompts.txt"
+    prompts.write_text("first\n")
+    env = {k: v for k, v in ENV.items() if k != "RAY_AUTH_TOKEN"}
+    env["HOME"] = str(tmp_path)  # no ~/.ray/auth_token either
+    done = subprocess.run(_batch(prompts, tmp_path / "out", cluster), env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert "RAY_AUTH_TOKEN" in done.stderr
