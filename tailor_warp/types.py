@@ -11,7 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tailor_warp.spec import BodySpec
+from tailor_warp.spec import BodySpec, HairSpec
+
+# The skeleton joint the head hangs from: hair is rigid-bound to it, the scalp is what it skins.
+HEAD_JOINT = "head"
 
 
 @dataclass
@@ -64,7 +67,7 @@ class Garment:
 
     ``pattern_uv`` is the sewing pattern the garment is sewn from: each uv point's panel
     coordinates in meters (grain along the second axis), indexed by ``uv_faces`` like ``uv``; the
-    panels' outlines and seams follow from it (:mod:`tailor_warp.garments.sewing`). ``None`` for a
+    panels' outlines and seams follow from it (:mod:`tailor_warp.sewing`). ``None`` for a
     mesh that has no pattern. ``fitted_vertices`` keeps the fitted shape once a settle drape has
     replaced ``vertices`` with the garment as it hangs.
     """
@@ -86,3 +89,68 @@ class Garment:
     design: dict[str, float | str] = field(default_factory=dict)
     pattern_uv: np.ndarray | None = None  # (T, 2) float64 meters
     fitted_vertices: np.ndarray | None = None  # (V, 3) float64
+
+
+@dataclass
+class Groom:
+    """One set of strands that share points per strand and purpose (one USD BasisCurves prim).
+
+    ``lengths`` are the straightened lengths each strand was grown to (its target); ``melanin``
+    and ``melanin_redness`` are per strand, ``widths`` per point along every strand (tapered).
+    """
+
+    name: str
+    points: np.ndarray  # (S, P, 3) float32
+    lengths: np.ndarray  # (S,) float32
+    root_faces: np.ndarray  # (S,) int64 body triangles the roots lie on
+    widths: np.ndarray  # (P,) float32
+    color_rgb: tuple[float, float, float]
+    melanin: np.ndarray  # (S,) float32
+    melanin_redness: np.ndarray  # (S,) float32
+    purpose: str = "render"  # "render" or "guide"
+    joint: str = HEAD_JOINT
+    region: str = "scalp"
+
+    @property
+    def strands(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def points_per_strand(self) -> int:
+        return int(self.points.shape[1])
+
+
+@dataclass
+class Hair:
+    """Every groom of one avatar, with what it was grown from and how long it took."""
+
+    spec: HairSpec
+    style: str
+    density: str
+    seed: int
+    device: str
+    grooms: list[Groom] = field(default_factory=list)
+    seconds: float = 0.0
+    penetration_m: float = 0.0  # deepest strand point inside the body (kernels.collision's signed distance)
+    phases: dict[str, float] = field(default_factory=dict)  # seconds per phase (see the module docstring)
+
+    def groom(self, name: str) -> Groom | None:
+        return next((g for g in self.grooms if g.name == name), None)
+
+    def figures(self) -> dict:
+        """What report.json records: strands and points of the render grooms, seconds, device."""
+        render = [g for g in self.grooms if g.purpose == "render"]
+        return {
+            "style": self.style,
+            "length": self.spec.length,
+            "facial_hair": self.spec.facial_hair,
+            "density": self.density,
+            "strands": int(sum(g.strands for g in render)),
+            "points": int(sum(g.strands * g.points_per_strand for g in render)),
+            "guides": int(sum(g.strands for g in self.grooms if g.purpose == "guide")),
+            "grooms": {g.name: {"strands": g.strands, "points_per_strand": g.points_per_strand} for g in self.grooms},
+            "seconds": round(self.seconds, 3),
+            "phases": {name: round(seconds, 3) for name, seconds in self.phases.items()},
+            "device": self.device,
+            "penetration_mm": round(1e3 * self.penetration_m, 3),
+        }

@@ -250,7 +250,7 @@ def test_arms_down_keeps_forearms_and_hands_out_of_a_heavy_torso():
     """Winding numbers (libigl) of the posed forearm/hand vertices against the rest body without arms."""
     import igl
 
-    from tailor_warp.body.landmarks import dominant_in, subtree
+    from tailor_warp.joints import dominant_in, subtree
 
     body = build_body(BodySpec(phenotypes={"gender": 0.0, "weight": 1.0, "muscle": 1.0}))
     sk = body.skeleton

@@ -24,6 +24,7 @@ EXAMPLES: dict[str, tuple[list[str], list[str]]] = {
     "fit_ablation.py": (["--iterations", "2", "--samples", "200", "--json", "{out}/ablation.json"], ["ablation.json"]),
     "drape_check.py": (["{out}/drape", "--template", "skirt_pencil"], ["drape/avatar.usda", "drape/drape.usdc"]),
     "batch_outfits.py": (["{out}/batch", "--workers", "1"], ["batch/manifest.jsonl", "batch/index.html"]),
+    "hair_styles.py": (["-o", "{out}/styles.png", "--strands", "300"], ["styles.png"]),
 }
 
 

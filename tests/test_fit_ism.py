@@ -113,9 +113,9 @@ def test_normal_render_gradient_matches_finite_differences():
 # --- ISM end to end on a tiny, randomly initialised SD3 built here (no downloads) --------------------
 
 def _tiny_sd3_directory(path):
-    from tailor_warp.fit.ism import _import_diffusers
+    from tailor_warp.diffusers_import import import_diffusers
 
-    diffusers = _import_diffusers()  # first: it makes transformers' own imports work from a checkout
+    diffusers = import_diffusers("this test")  # first: it makes transformers' own imports work from a checkout
     from transformers import CLIPTextConfig, CLIPTextModelWithProjection, CLIPTokenizer
     vocab = {"<|startoftext|>": 0, "!": 1, "<|endoftext|>": 2}
     for ch in "abcdefghijklmnopqrstuvwxyz":

@@ -16,10 +16,10 @@ import trimesh
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from tailor_warp.body import build_body, pose_skeleton, write_avatar
-from tailor_warp.body.posing import rest_local
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.hair import CURLS, LENGTHS_M, STYLES, grow_hair, nominal_length, write_hair_layer
 from tailor_warp.hair.color import melanin_from_color
+from tailor_warp.posing import rest_local
 from tailor_warp.spec import HairSpec
 from tailor_warp.usd.body import REST_ANIMATION_PATH, SKELETON_PATH
 from tailor_warp.usd.hair import HAIR_PATH

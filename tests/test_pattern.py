@@ -17,8 +17,8 @@ import trimesh
 
 from tailor_warp.garments.flatten import flattened_pattern, pattern_strain, vertex_of_uv
 from tailor_warp.garments.pattern_export import pattern_json, pattern_svg
-from tailor_warp.garments.sewing import garment_seams, panel_outlines
 from tailor_warp.garments.uv_layout import pack_pieces
+from tailor_warp.sewing import garment_seams, panel_outlines
 from tailor_warp.sim.settle import panel_of_uv
 from tailor_warp.types import Garment
 

@@ -15,7 +15,7 @@ import pytest
 import trimesh
 
 from tailor_warp.body import build_body, pose_body
-from tailor_warp.body.posing import POSES, named_pose
+from tailor_warp.posing import POSES, named_pose
 from tailor_warp.sim.pose import (
     INSIDE_FRACTION_LIMIT,
     SELF_PROBE_M,

@@ -12,9 +12,9 @@ import pytest
 import trimesh
 
 from tailor_warp.body import build_body, pose_skeleton
-from tailor_warp.body.posing import POSES, named_pose
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.garments.skinning import LEG_BAND_M, inpainted_weights, nearest_faces, reliable_matches
+from tailor_warp.posing import POSES, named_pose
 from tailor_warp.spec import BodySpec
 
 LEG_PREFIXES = ("upperleg", "lowerleg", "foot", "toe")

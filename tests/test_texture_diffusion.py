@@ -74,9 +74,9 @@ def test_token_grid_pools_covered_pixels():
 
 
 def _attention_layer():
-    from tailor_warp.fit.ism import _import_diffusers
+    from tailor_warp.diffusers_import import import_diffusers
 
-    _import_diffusers()
+    import_diffusers("this test")
     from diffusers.models.attention_processor import Attention
 
     torch.manual_seed(0)
@@ -193,9 +193,9 @@ def _tube(segments: int = 24, rings: int = 6, radius: float = 0.15, height: floa
 
 
 def _tiny_pipeline_directory(path):
-    from tailor_warp.fit.ism import _import_diffusers
+    from tailor_warp.diffusers_import import import_diffusers
 
-    diffusers = _import_diffusers()
+    diffusers = import_diffusers("this test")
     from transformers import CLIPTextConfig, CLIPTextModel, CLIPTextModelWithProjection
 
     from tailor_warp.bench.texture_diffusion import letter_tokenizer

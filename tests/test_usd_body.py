@@ -7,7 +7,7 @@ import pytest
 from pxr import Gf, Usd, UsdGeom, UsdShade, UsdSkel, Vt
 
 from tailor_warp.body import arms_down_pose, build_body, pose_body, pose_skeleton, read_body, write_avatar
-from tailor_warp.body.posing import rest_local
+from tailor_warp.posing import rest_local
 from tailor_warp.spec import BodySpec
 from tailor_warp.usd.body import BODY_PATH, REST_ANIMATION_PATH, SKELETON_PATH
 from tailor_warp.usd.stage import listed_layers, validation_errors
@@ -74,7 +74,7 @@ def test_texture_paints_the_eyes(avatars):
     """The texel under the most forward point of each eyeball is the dark pupil, not skin."""
     import OpenImageIO as oiio
 
-    from tailor_warp.body.landmarks import dominant_in, subtree
+    from tailor_warp.joints import dominant_in, subtree
 
     body, path = avatars["tall_slim_man"]
     pixels = oiio.ImageBuf(str(path.parent / "textures" / "body_albedo.png")).get_pixels(oiio.FLOAT)

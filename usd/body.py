@@ -143,7 +143,7 @@ def define_pose_animation(stage: Usd.Stage, path: Sdf.Path | str, skeleton: Skel
     """A SkelAnimation at ``path`` holding the pose of per-joint local ``rotations`` (J, 3, 3) at ``time``.
 
     Each joint's transform is its rest local transform times its rotation (the convention of
-    :func:`tailor_warp.body.posing.pose_skeleton`), so binding it poses the avatar as our own
+    :func:`tailor_warp.posing.pose_skeleton`), so binding it poses the avatar as our own
     skinning would. ``time`` None authors the default value; defining it again at other times
     adds time samples (the key poses of a motion).
     """

@@ -27,9 +27,8 @@ import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from tailor_warp.errors import InputFileError
-from tailor_warp.hair.groom import Groom, Hair
 from tailor_warp.spec import HairSpec
-from tailor_warp.types import Body
+from tailor_warp.types import Body, Groom, Hair
 from tailor_warp.usd.garment import BODY_STEM
 from tailor_warp.usd.skinned import bind_skeleton
 from tailor_warp.usd.stage import (

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom, Vt
 
-from tailor_warp.garments.sewing import garment_seams, panel_outlines
+from tailor_warp.sewing import garment_seams, panel_outlines
 from tailor_warp.types import Garment
 
 PATTERN_PRIMVAR = "tailor:pattern"

@@ -98,9 +98,9 @@ def random_pipeline(models: str, device: str, dtype, folder: Path):
     files written under ``folder``: a character vocabulary, the text itself does not matter here)."""
     import torch
 
-    from tailor_warp.texture.diffusion import _import_diffusers
+    from tailor_warp.diffusers_import import import_diffusers
 
-    diffusers = _import_diffusers()
+    diffusers = import_diffusers("tailor bench texture-diffusion")
     from transformers import CLIPTextConfig, CLIPTextModel, CLIPTextModelWithProjection
 
     tokenizer = letter_tokenizer(folder)

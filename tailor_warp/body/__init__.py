@@ -35,7 +35,7 @@ from pathlib import Path
 
 from tailor_warp.body.build import build_body
 from tailor_warp.body.human import age_years, anny_age
-from tailor_warp.body.posing import (
+from tailor_warp.posing import (
     arms_down_pose,
     pose_body,
     pose_skeleton,

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from tailor_warp.body.human import resolve_phenotypes
-from tailor_warp.body.landmarks import dominant_in, scalp_vertices, skeletal_landmarks, subtree
+from tailor_warp.body.landmarks import scalp_vertices, skeletal_landmarks
 from tailor_warp.body.measurements import body_measurements
 from tailor_warp.body.model import anny_topology, rest_pose
 from tailor_warp.errors import InvalidMeshError
+from tailor_warp.joints import dominant_in, subtree
 from tailor_warp.spec import BodySpec
 from tailor_warp.types import Body, Skeleton
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tailor_warp.types import Skeleton
+from tailor_warp.joints import dominant_in, joint_position, subtree
+from tailor_warp.types import HEAD_JOINT, Skeleton
 
 SIDES = {"left": "L", "right": "R"}
 # landmark stem -> the Anny joint (USD-safe name, without side) whose centre it is
@@ -25,28 +26,7 @@ JOINT_LANDMARKS = {
     "ankle": "foot",
 }
 ARM_ROOT = "upperarm01"
-HEAD_JOINT = "head"
 NECK_BASE_JOINT = "neck01"
-
-
-def joint_position(skeleton: Skeleton, name: str) -> np.ndarray:
-    """World position of the joint called ``name`` at rest."""
-    return skeleton.rest_world[skeleton.joint_names.index(name), :3, 3].copy()
-
-
-def subtree(skeleton: Skeleton, name: str) -> np.ndarray:
-    """Boolean mask over joints: ``name`` and all its descendants."""
-    inside = np.zeros(len(skeleton.joint_names), dtype=bool)
-    inside[skeleton.joint_names.index(name)] = True
-    for j, parent in enumerate(skeleton.parents):  # parents come before children
-        if parent >= 0 and inside[parent]:
-            inside[j] = True
-    return inside
-
-
-def dominant_in(skin_joints: np.ndarray, joints: np.ndarray) -> np.ndarray:
-    """Vertices whose strongest influence is one of the masked ``joints``."""
-    return joints[skin_joints[:, 0]]
 
 
 def skeletal_landmarks(vertices: np.ndarray, skeleton: Skeleton, skin_joints: np.ndarray) -> dict[str, np.ndarray]:

@@ -45,7 +45,7 @@ def anny_model():
 
     ``phenotype_blendshapes="original"`` keeps Anny's blendshapes as loaded: the compact basis
     would be a second, slower cold build, and a body costs one small matrix product either way.
-    Skinning is ours (``tailor_warp.body.posing``); Anny's plain-torch ``lbs`` is named only so
+    Skinning is ours (``tailor_warp.posing``); Anny's plain-torch ``lbs`` is named only so
     that Anny does not start Warp. Anny's cache messages are debug detail, not user output.
     """
     import logging

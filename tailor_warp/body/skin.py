@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tailor_warp.body.landmarks import dominant_in, subtree
+from tailor_warp.joints import dominant_in, subtree
 from tailor_warp.types import Body
 
 # sRGB albedo of the three reference tones, in Anny's phenotype order.

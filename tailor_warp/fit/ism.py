@@ -19,11 +19,9 @@ SD3 pipeline does.
 
 from __future__ import annotations
 
-import importlib
 import itertools
 import json
 import math
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from tailor_warp.diffusers_import import import_diffusers
 from tailor_warp.errors import InputFileError, InvalidParameterError
 from tailor_warp.fit.render import random_cameras, render_normals
 
@@ -132,7 +131,7 @@ class ISMGuidance:
             raise InputFileError(f"model directory {str(model_dir)!r} has no model_index.json: expected a local "
                                  "diffusers Stable Diffusion 3 folder (as written by save_pretrained)")
         index = json.loads(index_path.read_text())
-        diffusers = _import_diffusers()
+        diffusers = import_diffusers("ISM guidance")
         missing = {name: None for name in ("text_encoder_3", "tokenizer_3", "image_encoder", "feature_extractor")
                    if index.get(name, [None])[0] is None}
         if dtype is None:
@@ -189,25 +188,3 @@ class ISMGuidance:
         return ism_surrogate_loss(latents, grad) / s.views
 
 
-def _import_diffusers():
-    """``diffusers``, imported so that transformers finds Hugging Face's ``kernels`` package.
-
-    transformers imports a package named ``kernels`` when one is installed; run from a checkout of
-    this repository (``python -m pytest``, ``python -c``), the checkout's own ``kernels/`` folder
-    shadows it and the import fails. Importing the installed one first, without the checkout on the
-    path, puts it in ``sys.modules`` where every later import finds it.
-    """
-    if "kernels" not in sys.modules:
-        checkout = Path(__file__).resolve().parents[2]
-        saved = list(sys.path)
-        sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != checkout]
-        try:
-            importlib.import_module("kernels")
-        except ImportError:
-            pass  # not installed: transformers will not look for it either
-        finally:
-            sys.path[:] = saved
-    try:
-        return importlib.import_module("diffusers")
-    except ImportError:
-        raise InvalidParameterError("ISM guidance needs diffusers and transformers: pip install 'tailor-warp[diffusion]'") from None

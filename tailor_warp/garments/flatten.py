@@ -20,8 +20,8 @@ from dataclasses import asdict, dataclass
 import igl
 import numpy as np
 
-from tailor_warp.garments.sewing import garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.mesh import triangle_strain
+from tailor_warp.sewing import garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.types import Garment
 
 ARAP_ITERATIONS = 60  # local-global sweeps; the panels' strain stops falling well before

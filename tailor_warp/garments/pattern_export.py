@@ -19,7 +19,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from tailor_warp.garments.sewing import garment_seams, panel_outlines
+from tailor_warp.sewing import garment_seams, panel_outlines
 from tailor_warp.types import Garment
 
 GAP = 0.05  # m between panels laid out side by side

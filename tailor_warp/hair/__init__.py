@@ -10,8 +10,9 @@
 
 from pathlib import Path
 
-from tailor_warp.hair.groom import Groom, Hair, grow_hair
+from tailor_warp.hair.groom import grow_hair
 from tailor_warp.hair.styles import CURLS, DENSITIES, FACIAL, LENGTHS_M, STYLES, effective_style, nominal_length
+from tailor_warp.types import Groom, Hair
 
 
 def write_hair_layer(avatar_usda: str | Path, hair: Hair, body) -> Path:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -50,9 +50,8 @@ from tailor_warp.hair.styles import (
     points_per_strand,
 )
 from tailor_warp.spec import HairSpec
-from tailor_warp.types import Body, Garment
+from tailor_warp.types import Body, Garment, Groom, Hair
 
-HEAD_JOINT = "head"
 NEAREST_GUIDES = 3
 CHILD_CLEARANCE_M = 0.0012
 FACE_CLEARANCE_M = 0.0004
@@ -60,71 +59,6 @@ SHEET_BAND_M = 0.04  # a point this far behind a garment face still counts as co
 SIMILAR_SHAPE_M = 0.015  # guides whose shapes differ by this much (mean point distance) barely blend
 GUIDE_STEP_M = 0.012  # guides are grown in steps of at most this (steering needs small steps)
 PENETRATION_BOUND_M = 0.005  # the penetration query searches closest points this far outside
-
-
-@dataclass
-class Groom:
-    """One set of strands that share points per strand and purpose (one USD BasisCurves prim).
-
-    ``lengths`` are the straightened lengths each strand was grown to (its target); ``melanin``
-    and ``melanin_redness`` are per strand, ``widths`` per point along every strand (tapered).
-    """
-
-    name: str
-    points: np.ndarray  # (S, P, 3) float32
-    lengths: np.ndarray  # (S,) float32
-    root_faces: np.ndarray  # (S,) int64 body triangles the roots lie on
-    widths: np.ndarray  # (P,) float32
-    color_rgb: tuple[float, float, float]
-    melanin: np.ndarray  # (S,) float32
-    melanin_redness: np.ndarray  # (S,) float32
-    purpose: str = "render"  # "render" or "guide"
-    joint: str = HEAD_JOINT
-    region: str = "scalp"
-
-    @property
-    def strands(self) -> int:
-        return int(self.points.shape[0])
-
-    @property
-    def points_per_strand(self) -> int:
-        return int(self.points.shape[1])
-
-
-@dataclass
-class Hair:
-    """Every groom of one avatar, with what it was grown from and how long it took."""
-
-    spec: HairSpec
-    style: str
-    density: str
-    seed: int
-    device: str
-    grooms: list[Groom] = field(default_factory=list)
-    seconds: float = 0.0
-    penetration_m: float = 0.0  # deepest strand point inside the body (kernels.collision's signed distance)
-    phases: dict[str, float] = field(default_factory=dict)  # seconds per phase (see the module docstring)
-
-    def groom(self, name: str) -> Groom | None:
-        return next((g for g in self.grooms if g.name == name), None)
-
-    def figures(self) -> dict:
-        """What report.json records: strands and points of the render grooms, seconds, device."""
-        render = [g for g in self.grooms if g.purpose == "render"]
-        return {
-            "style": self.style,
-            "length": self.spec.length,
-            "facial_hair": self.spec.facial_hair,
-            "density": self.density,
-            "strands": int(sum(g.strands for g in render)),
-            "points": int(sum(g.strands * g.points_per_strand for g in render)),
-            "guides": int(sum(g.strands for g in self.grooms if g.purpose == "guide")),
-            "grooms": {g.name: {"strands": g.strands, "points_per_strand": g.points_per_strand} for g in self.grooms},
-            "seconds": round(self.seconds, 3),
-            "phases": {name: round(seconds, 3) for name, seconds in self.phases.items()},
-            "device": self.device,
-            "penetration_mm": round(1e3 * self.penetration_m, 3),
-        }
 
 
 def grow_hair(spec: HairSpec, body: Body, garments: list[Garment] | tuple = (), density: str = "preview", seed: int = 0,

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tailor_warp.body.landmarks import HEAD_JOINT, dominant_in, joint_position, subtree
-from tailor_warp.types import Body
+from tailor_warp.joints import dominant_in, joint_position, subtree
+from tailor_warp.types import HEAD_JOINT, Body
 
 PART_OFFSET_M = 0.025
 HAIRLINE_BAND_M = 0.01
@@ -106,13 +106,10 @@ def region_vertices(body: Body, region: str) -> np.ndarray:
 
 def skin_vertices(body: Body) -> np.ndarray:
     """The skin surface: the body's largest connected component (not the eyeballs or the tongue)."""
-    from scipy import sparse
-    from scipy.sparse.csgraph import connected_components
+    import igl
+    import trimesh
 
-    n = len(body.vertices)
-    edges = np.concatenate([body.faces[:, [0, 1]], body.faces[:, [1, 2]]])
-    graph = sparse.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    _, labels = connected_components(graph, directed=False)
+    labels = trimesh.graph.connected_component_labels(igl.edges(body.faces.astype(np.int64)), node_count=len(body.vertices))
     return labels == np.bincount(labels).argmax()
 
 

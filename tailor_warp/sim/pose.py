@@ -1,7 +1,7 @@
 """Garments in a pose: the posed-penetration check, and the kinematic pose sequence simcheck drapes through.
 
 The check is measured apart from the code it judges (``garments/skinning.py`` optimises weights
-with our own numpy skinning, :mod:`tailor_warp.body.posing`): body and garment are posed by
+with our own numpy skinning, :mod:`tailor_warp.posing`): body and garment are posed by
 UsdSkel's own linear blend skinning (``UsdSkel.ConcatJointTransforms`` from the pose's local
 joint transforms, then ``UsdSkel.SkinPointsLBS``), and insideness is libigl's winding-number
 signed distance to the posed body.
@@ -56,7 +56,7 @@ def usdskel_skinned_points(
     """``points`` (N, 3) skinned by UsdSkel to the pose given as per-joint local ``rotations`` (J, 3, 3).
 
     The pose's local transforms are the rest local transforms turned by each joint's rotation
-    (the SkelAnimation convention of :mod:`tailor_warp.body.posing`); everything from there,
+    (the SkelAnimation convention of :mod:`tailor_warp.posing`); everything from there,
     joint concatenation, bind inverses and the blend, is UsdSkel's.
     """
     from pxr import Gf, UsdSkel, Vt
@@ -125,7 +125,7 @@ def pose_sequence(body: Body, pose: str, frames: int) -> Callable[[float], np.nd
     The amount grows linearly with time; at 60 fps a hand travels well under the drape's
     contact reach (particle radius plus gap, 8 mm) per substep.
     """
-    from tailor_warp.body.posing import pose_between, pose_body
+    from tailor_warp.posing import pose_between, pose_body
 
     def at(s: float) -> np.ndarray:
         return pose_body(body, pose_between(body.skeleton, pose, min(1.0, s * frames / POSE_FRAMES)))
@@ -135,7 +135,7 @@ def pose_sequence(body: Body, pose: str, frames: int) -> Callable[[float], np.nd
 
 def pose_check(body: Body, garment: Garment, pose: str):
     """The report's ``posed_skin_inside`` check: ``garment`` skinned by its own weights into ``pose``."""
-    from tailor_warp.body.posing import named_pose
+    from tailor_warp.posing import named_pose
     from tailor_warp.sim.report import Check
 
     result = garment_in_pose(body, garment, named_pose(body.skeleton, pose))

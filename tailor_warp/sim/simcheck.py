@@ -68,7 +68,7 @@ def simcheck(
 ) -> SimResult:
     """Check, drape and measure every garment on ``body``; the report has one verdict per garment.
 
-    ``pose`` (a name of ``tailor_warp.body.posing.POSES``) moves the body from rest into that pose
+    ``pose`` (a name of ``tailor_warp.posing.POSES``) moves the body from rest into that pose
     during the drape (``tailor_warp.sim.pose``); the drape checks then read the posed state, and
     each garment also gets ``posed_skin_inside``, its own skin weights judged in that pose.
     """
@@ -83,7 +83,7 @@ def simcheck(
     if pose is not None and settings.arms_down:
         raise InvalidParameterError(f"simcheck was given both arms_down and pose {pose!r}: choose one body motion")
     if pose is not None:
-        from tailor_warp.body.posing import named_pose
+        from tailor_warp.posing import named_pose
 
         named_pose(body.skeleton, pose)  # an unknown pose is bad input before anything heavy
     device = resolve_device(device)
@@ -152,7 +152,7 @@ def simcheck(
 
 def _arms_down_frames(body: Body):
     """The body's vertices at drape fraction s: the arms lower over the first half, then hold."""
-    from tailor_warp.body import arms_down_pose, pose_body
+    from tailor_warp.posing import arms_down_pose, pose_body
 
     def at(s: float) -> np.ndarray:
         return pose_body(body, arms_down_pose(body, amount=min(1.0, 2.0 * s)))
@@ -172,8 +172,8 @@ def simcheck_avatar(
     pose: str | None = None,
 ) -> SimResult:
     """:func:`simcheck` on the avatar at ``avatar_usda``; with ``write``, drape.usdc and report.json beside it."""
-    from tailor_warp.body import read_body
     from tailor_warp.report_file import update_report
+    from tailor_warp.usd.body import read_body
     from tailor_warp.usd.drape import write_drape_layer
     from tailor_warp.usd.garment import read_garments
     from tailor_warp.usd.stage import open_stage

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from tailor_warp.diffusers_import import import_diffusers
 from tailor_warp.errors import InputFileError, InvalidParameterError, check_range
 from tailor_warp.progress import progress_bar
 from tailor_warp.texture.bake import bake, reproject
@@ -109,7 +110,7 @@ def load_texture_pipeline(model_dir: str | Path, device: str = "cpu", dtype: tor
     if index.get("_class_name") != PIPELINE_CLASS:
         raise InputFileError(f"texture model {str(model_dir)!r} is a {index.get('_class_name')!r}: expected a {PIPELINE_CLASS} "
                              "folder (SDXL with a depth ControlNet in its controlnet/ subfolder)")
-    diffusers = _import_diffusers()
+    diffusers = import_diffusers("the diffusers texture backend")
     if dtype is None:
         dtype = torch.float16 if str(device).startswith("cuda") else torch.float32
     try:
@@ -222,7 +223,7 @@ class _Denoiser:
         self.pipeline, self.views, self.settings = pipeline, views, s
         self.unet, self.controlnet, self.vae = pipeline.unet, pipeline.controlnet, pipeline.vae
         self.device, self.dtype = self.unet.device, self.unet.dtype
-        diffusers = _import_diffusers()
+        diffusers = import_diffusers("the diffusers texture backend")
         self.scheduler = diffusers.DDIMScheduler.from_config(pipeline.scheduler.config)
         self.alphas = self.scheduler.alphas_cumprod.to(torch.float32)
         self.prediction = self.scheduler.config.prediction_type
@@ -399,12 +400,3 @@ def _vae_dtype(vae, dtype: torch.dtype):
         vae.to(dtype=own)
 
 
-def _import_diffusers():
-    """``diffusers``, imported past the checkout's ``kernels/`` folder (see :func:`tailor_warp.fit.ism._import_diffusers`)."""
-    from tailor_warp.fit.ism import _import_diffusers as import_diffusers
-
-    try:
-        return import_diffusers()
-    except InvalidParameterError:
-        raise InvalidParameterError("the diffusers texture backend needs diffusers and transformers: "
-                                    "pip install 'tailor-warp[diffusion]'") from None

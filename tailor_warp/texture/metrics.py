@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tailor_warp.garments.sewing import seam_edges
+from tailor_warp.sewing import seam_edges
 from tailor_warp.texture.bake import sample_texture
 from tailor_warp.texture.render import SurfaceMesh
 

@@ -30,7 +30,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from tailor_warp.garments.sewing import seam_edges
+from tailor_warp.sewing import seam_edges
 from tailor_warp.texture.bake import TexelMap
 from tailor_warp.texture.render import SurfaceMesh
 

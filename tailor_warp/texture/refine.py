@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from tailor_warp.garments.sewing import seam_edges
+from tailor_warp.sewing import seam_edges
 from tailor_warp.texture.bake import TexelMap
 from tailor_warp.texture.pattern_space import chart_labels
 from tailor_warp.texture.render import SurfaceMesh

@@ -1,7 +1,12 @@
-"""A contact sheet of hairstyles on one body: ``python -m tailor_warp.hair.sheet -o docs/hair_styles.png``.
+"""A contact sheet of hairstyles on one body, as in docs/hair_styles.png.
 
 Each tile is the preview renderer's front and back view of the head and shoulders (the body cut
-below the chest so the framing fits the hair), with the style's groom at preview density.
+below the chest so the framing fits the hair), with the style's groom at preview density. It builds
+a body and grows hair on it, so it is a script beside the stages, not part of the hair stage.
+
+Run:
+
+    python examples/hair_styles.py -o docs/hair_styles.png [--strands 20000] [--device cuda]
 """
 
 from __future__ import annotations
