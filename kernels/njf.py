@@ -29,11 +29,12 @@ import functools
 from dataclasses import dataclass
 
 import cholespy
+import igl
 import numpy as np
 import scipy.sparse as sp
 import torch
+import trimesh
 import warp as wp
-from scipy.sparse import csgraph
 
 from tailor_warp.devices import resolve_device
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
@@ -149,9 +150,8 @@ def njf_operators(vertices: np.ndarray, faces: np.ndarray) -> NJFOperators:
     cols = np.tile(f, (1, 3)).ravel()
     laplacian = sp.csr_matrix((block.ravel(), (rows, cols)), shape=(n, n))
 
-    adjacency = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-    n_comp, labels = csgraph.connected_components(adjacency, directed=False)
-    labels = labels.astype(np.int64)
+    labels = trimesh.graph.connected_component_labels(igl.edges(f.astype(np.int64)), node_count=n).astype(np.int64)
+    n_comp = int(labels.max()) + 1
     # first vertex of each component (np.unique returns the first occurrence)
     _, pinned = np.unique(labels, return_index=True)
     pinned = pinned.astype(np.int64)

@@ -112,10 +112,10 @@ def inpainted_weights(points: np.ndarray, faces: np.ndarray, weights: np.ndarray
 
 def smoothed_weights(weights: np.ndarray, faces: np.ndarray, passes: int = SMOOTHING_PASSES) -> np.ndarray:
     """``passes`` rounds of halfway averaging of each vertex's weights with its edge neighbours'."""
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    n = len(weights)
-    adjacency = sparse.csr_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    adjacency = ((adjacency + adjacency.T) > 0).astype(np.float64)  # each edge once, both ways
+    import igl
+
+    adjacency = igl.adjacency_matrix(faces.astype(np.int64)).tocsr().astype(np.float64)  # each edge once, both ways
+    adjacency.resize((len(weights), len(weights)))  # libigl sizes it to the last vertex a face uses
     average = sparse.diags(1.0 / np.maximum(np.asarray(adjacency.sum(axis=1)).ravel(), 1.0)) @ adjacency
     for _ in range(passes):
         weights = 0.5 * weights + 0.5 * (average @ weights)
