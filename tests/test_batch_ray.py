@@ -171,6 +171,6 @@ def test_a_driver_without_the_clusters_token_is_told_which_token(tmp_path, clust
     prompts.write_text("first\n")
     env = {k: v for k, v in ENV.items() if k != "RAY_AUTH_TOKEN"}
     env["HOME"] = str(tmp_path)  # no ~/.ray/auth_token either
-    done = subprocess.run(_batch(prompts, tmp_path / "out", cluster), env=env, capture_output=True, text=True, timeout=120)
+    done = subprocess.run(_batch(prompts, tmp_path / "out", cluster), env=env, check=False, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2, done.stderr
     assert "RAY_AUTH_TOKEN" in done.stderr
