@@ -257,6 +257,66 @@ def test_only_exact_mirror_pairs_are_kept_symmetric_by_the_retarget():
     assert exact_mirror_pairs(g).tolist() == [True, True, False, False, False]
 
 
+def _sphere_garment(radius: float, subdivisions: int):
+    """A closed icosphere (x-mirror symmetric) as a one-panel garment, uv its own x and y."""
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    from tailor_warp.types import Garment
+
+    s = trimesh.creation.icosphere(subdivisions, radius=radius)
+    v, f = np.asarray(s.vertices, dtype=np.float64), np.asarray(s.faces, dtype=np.int32)
+    gap, mirror = cKDTree(v).query(v * [-1.0, 1.0, 1.0])
+    assert gap.max() < 1e-12
+    return Garment(name="g", template="g", category="upper", vertices=v, faces=f, uv=v[:, :2].astype(np.float32),
+                   uv_faces=f.copy(), panels=["g"], panel_of_face=np.zeros(len(f), np.int32), boundaries={},
+                   mirror=mirror.astype(np.int32), skin_joints=np.zeros((len(v), 1), np.int32),
+                   skin_weights=np.ones((len(v), 1), np.float32), pattern_uv=v[:, :2].copy())
+
+
+def _dip(vertices, faces, centre_radius):
+    """How far each triangle's inside comes closer to a sphere's centre than its corners [m],
+    measured by libigl's point-triangle distance (not by the code under test)."""
+    import igl
+
+    out = np.empty(len(faces))
+    for i, face in enumerate(faces):
+        d, _, _ = igl.point_mesh_squared_distance(np.zeros((1, 3)), vertices, np.asarray([face], dtype=np.int64))
+        out[i] = np.linalg.norm(vertices[face], axis=1).min() - np.sqrt(d[0])
+    return out
+
+
+def test_triangles_too_coarse_for_the_body_under_them_are_split_conforming_and_symmetric():
+    """A coarse cloth sphere 4 mm round a 5 cm ball: its 3 cm triangles dip about 4 mm towards the
+    ball, more than the drape's 3 mm contact keeps the corners off, so the ball would poke through
+    their insides. Refined, every triangle dips under the limit (measured by libigl), the mesh is
+    still closed and consistently wound (trimesh), every new point has its mirror image, UVs and
+    pattern are split with the faces, and a fine enough mesh is left alone."""
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    from tailor_warp.garments.retarget import SAG_LIMIT, refined_for_body
+
+    ball = trimesh.creation.icosphere(5, radius=0.05)
+    body = type("Ball", (), {"vertices": np.asarray(ball.vertices), "faces": np.asarray(ball.faces, dtype=np.int32)})()
+    coarse = _sphere_garment(0.054, 1)
+    assert _dip(coarse.vertices, coarse.faces, 0.05).max() > 2 * SAG_LIMIT
+    fine = refined_for_body(coarse, body)
+    assert fine is not None and len(fine.faces) > len(coarse.faces)
+    assert _dip(fine.vertices, fine.faces, 0.05).max() < SAG_LIMIT
+    mesh = trimesh.Trimesh(fine.vertices, fine.faces, process=False)
+    assert mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0
+    gap, _ = cKDTree(fine.vertices).query(fine.vertices * [-1.0, 1.0, 1.0])
+    assert gap.max() < 1e-6  # the push-out runs in float32
+    assert np.array_equal(fine.uv_faces, fine.faces) and len(fine.panel_of_face) == len(fine.faces)
+    # uv and pattern were each vertex's x and y: split alike, they still are, up to the new points'
+    # push-out from their chords onto the cloth's offset (under 5 mm here)
+    np.testing.assert_allclose(fine.pattern_uv, fine.uv, atol=1e-6)
+    np.testing.assert_allclose(fine.uv, fine.vertices[:, :2], atol=5e-3)
+    np.testing.assert_allclose(fine.uv[: len(coarse.uv)], coarse.uv)
+    assert refined_for_body(_sphere_garment(0.054, 4), body) is None
+
+
 @pytest.fixture(scope="module")
 def imported(body, tmp_path_factory):
     from tailor_warp.garments import import_garment
@@ -345,16 +405,8 @@ BODIES = {
 }
 
 
-# The one case that is not READY yet (benchmarks/results/cpu-2026-12-20/fit_foreign_bodies.txt): the fit
-# passes, but after the drape 18 of the body's short edges at the right bust point poke through the
-# shirt's 1-2 cm triangles (no cloth vertex is inside; the drape's contact is vertex against body)
-NOT_READY_YET = {("tpose_shirt", "older female"): "body_crossings 19 edges (limit 10): the bust point pokes through the cloth's triangles"}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("garment, body_name", [
-    pytest.param(g, b, marks=pytest.mark.xfail(strict=True, reason=NOT_READY_YET[g, b])) if (g, b) in NOT_READY_YET else (g, b)
-    for g in ("tpose_shirt", "game_skirt", "pattern_skirt") for b in BODIES])
+@pytest.mark.parametrize("garment, body_name", itertools.product(("tpose_shirt", "game_skirt", "pattern_skirt"), BODIES))
 def test_foreign_garment_on_contrasting_bodies(imported, garment, body_name):
     """Acceptance: at most 0.1 % of samples 2 mm inside, symmetric within 5 mm, READY in simcheck,
     the garment fitted and settled as ``tailor fit`` delivers it."""

@@ -324,7 +324,7 @@ def store_in_library(garment: Garment, library_dir: Path | str, body: Body, desc
 def garment_from_library(info, body: Body, name: str | None = None, device: str = "cpu") -> Garment:
     """An imported template read from its library and retargeted from its import body onto ``body``."""
     from tailor_warp.body import build_body
-    from tailor_warp.garments.retarget import retarget_garment
+    from tailor_warp.garments.retarget import refined_for_body, retarget_garment
 
     path = Path(info.folder) / str(info.mesh)
     if not path.is_file():
@@ -336,4 +336,11 @@ def garment_from_library(info, body: Body, name: str | None = None, device: str 
                        arrays["uv"].astype(np.float32), arrays["uv_faces"].astype(np.int32), source,
                        [str(p) for p in arrays["panels"]], arrays["panel_of_face"].astype(np.int32))
     garment = dataclasses.replace(garment, template=info.name, fabric=info.fabric, pattern_uv=arrays.get("pattern_uv"))
-    return retarget_garment(garment, source, body, device=device)
+    garment = retarget_garment(garment, source, body, device=device)
+    refined = refined_for_body(garment, body)
+    if refined is None:
+        return garment
+    # openings, mirror partners and skin weights of the refined mesh, on the body it now fits
+    out = _garment(garment.name, garment.category, refined.vertices, refined.faces, refined.uv, refined.uv_faces, body,
+                   refined.panels, refined.panel_of_face)
+    return dataclasses.replace(out, template=info.name, fabric=info.fabric, pattern_uv=refined.pattern_uv)
