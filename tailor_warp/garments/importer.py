@@ -85,7 +85,7 @@ def _read_trimesh(path: Path) -> RawMesh:
 
     try:
         scene = trimesh.load(str(path), force="scene", process=False)
-    except Exception as exc:  # trimesh raises many types for unreadable files
+    except Exception as exc:  # noqa: BLE001 - trimesh's loaders raise many types (ValueError, KeyError, struct.error...) for unreadable files
         raise InvalidMeshError(f"garment file {str(path)!r} cannot be read as a mesh: {type(exc).__name__}: {exc}") from None
     meshes = [g for g in scene.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)] if scene is not None else []
     if not meshes:
@@ -104,11 +104,11 @@ def _read_trimesh(path: Path) -> RawMesh:
 
 
 def _read_usd(path: Path) -> RawMesh:
-    from pxr import Usd, UsdGeom
+    from pxr import Tf, Usd, UsdGeom
 
     try:
         stage = Usd.Stage.Open(str(path))
-    except Exception as exc:
+    except Tf.ErrorException as exc:  # what USD raises for a file it cannot open or parse
         raise InvalidMeshError(f"garment file {str(path)!r} cannot be opened as USD: {str(exc).strip().splitlines()[-1:]}") from None
     cache = UsdGeom.XformCache()
     vertices, faces, uvs, uv_faces, offset, uv_offset, all_uv = [], [], [], [], 0, 0, True
