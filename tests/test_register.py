@@ -383,6 +383,23 @@ def test_foreign_shirt_fits_the_body_at_a_light_setting(imported, body):
         assert moved < 0.015, (label, moved)
 
 
+@pytest.mark.parametrize("body_name", ["tall slim", "older female"])
+def test_symmetric_foreign_garments_stay_their_own_mirror_image_on_other_bodies(imported, body_name):
+    """Retargeted (and refined where the body needs it), the two skirts must still be their own
+    mirror images vertex for vertex, measured here with scipy: the fit's vertex L_sym needs it,
+    and the sample Chamfer it otherwise falls back to shrank the pattern skirt 40 % in area."""
+    from scipy.spatial import cKDTree
+
+    from tailor_warp.body import build_body
+    from tailor_warp.garments import build_garment
+
+    target = build_body(BodySpec(**BODIES[body_name]))
+    for name in ("pattern_skirt", "game_skirt"):
+        v = build_garment(name, target, library_dirs=[imported[1]]).vertices
+        gap, _ = cKDTree(v * [-1.0, 1.0, 1.0]).query(v)
+        assert gap.max() < 0.001, (name, gap.max())
+
+
 def test_the_t_pose_shirt_carried_to_a_muscular_body_has_no_slivers(imported):
     """Underarm vertices attach to the arm and to the torso; carried raw onto the muscular male they
     made 0.5 degree slivers (the fit then flipped faces there)."""

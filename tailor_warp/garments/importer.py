@@ -343,4 +343,10 @@ def garment_from_library(info, body: Body, name: str | None = None, device: str 
     # openings, mirror partners and skin weights of the refined mesh, on the body it now fits
     out = _garment(garment.name, garment.category, refined.vertices, refined.faces, refined.uv, refined.uv_faces, body,
                    refined.panels, refined.panel_of_face)
+    if (garment.mirror >= 0).all() and not (out.mirror >= 0).all():
+        # the fit's vertex L_sym needs a garment that is its own mirror image; split edges whose
+        # mirror image is no edge (a grid with its diagonals all one way) break that, and the
+        # sample Chamfer it then falls back to shrank the pattern skirt 40 % in area: keep the triangles
+        log.warning("garment %r: refining it for this body would break its mirror symmetry; kept as modelled", garment.name)
+        return garment
     return dataclasses.replace(out, template=info.name, fabric=info.fabric, pattern_uv=refined.pattern_uv)
