@@ -423,7 +423,7 @@ BODIES = {
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("garment, body_name", itertools.product(("tpose_shirt", "game_skirt", "pattern_skirt"), BODIES))
+@pytest.mark.parametrize("garment, body_name", list(itertools.product(("tpose_shirt", "game_skirt", "pattern_skirt"), BODIES)))
 def test_foreign_garment_on_contrasting_bodies(imported, garment, body_name):
     """Acceptance: at most 0.1 % of samples 2 mm inside, symmetric within 5 mm, READY in simcheck,
     the garment fitted and settled as ``tailor fit`` delivers it."""
@@ -457,3 +457,33 @@ if __name__ == "__main__":  # write the three foreign garments for 'tailor templ
     out.mkdir(parents=True, exist_ok=True)
     for name, (path, category) in foreign_files(out, build_body()).items():
         print(name, category, path)
+
+
+def test_legs_spread_apart_are_turned_onto_the_body_legs(body):
+    """Trousers modelled with their legs spread 15 degrees further apart than the body's (each leg
+    turned out about its hip joint, which the test knows): registration turns each leg back so that
+    its hem hangs on the body's shin again, and the waist stays where it was put."""
+    from scipy.spatial.transform import Rotation
+
+    from tailor_warp.garments.build import build_garment
+    from tailor_warp.garments.register import labelled_openings, openings, registered
+
+    trousers = build_garment("trousers", body, edge_length=0.03, device="cpu")
+    v, f = np.asarray(trousers.vertices, dtype=np.float64), np.asarray(trousers.faces)
+    lm = body.landmarks
+    spread = v.copy()
+    for side in ("left", "right"):
+        hip = np.asarray(lm[f"hip_{side}"])
+        leg = (v[:, 1] < hip[1]) & (np.sign(v[:, 0]) == np.sign(hip[0]))
+        turn = Rotation.from_rotvec([0.0, 0.0, np.radians(15.0) * np.sign(hip[0])])  # about +Z: out to its own side
+        spread[leg] = turn.apply(v[leg] - hip) + hip
+    named = labelled_openings(spread, openings(f), "lower")
+
+    def off_leg(points, side):
+        bones = [np.asarray(lm[f"{k}_{side}"]) for k in ("hip", "knee", "ankle")]
+        return min(_distance_to_segment(points[named[f"hem_{side}"][0]].mean(0), a, b) for a, b in itertools.pairwise(bones))
+
+    placed, _ = registered(spread, f, body, "lower")
+    for side in ("left", "right"):
+        assert off_leg(spread, side) > 0.12, side  # the spread hem is well off the body's leg ...
+        assert off_leg(placed, side) < 0.04, side  # ... and registration brought it back onto it
