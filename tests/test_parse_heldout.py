@@ -2,7 +2,9 @@
 
 ``tests/data/parse_heldout.jsonl`` (50 prompts, labels written by reading each prompt) was
 committed before the parser learnt its age and height forms and is never tuned on; the parser's
-own development prompts are in ``test_parse_ages.py``. ``pytest tests/test_parse_heldout.py -s``
+own development prompts are in ``test_parse_ages.py``. ``tests/data/parse_blind.jsonl`` (40 prompts)
+was written on 2026-12-20 after every parser change and committed before it was first scored, so no
+rule was written with it in view. ``pytest tests/test_parse_heldout.py -s``
 (or ``tailor bench parse --misses``) prints the per-field table.
 """
 
@@ -37,9 +39,12 @@ def test_heldout_set_holds_every_form_the_issue_names():
     assert {label["gender"] for label in LABELS} == {"female", "male", None}
 
 
-def test_rules_parser_meets_the_targets_on_the_heldout_set():
-    result = score(LABELS, [parse_prompt(label["prompt"]).spec for label in LABELS])
-    print(f"\nrules backend on {HELDOUT.name}: {len(LABELS)} prompts")
+@pytest.mark.parametrize("path", [HELDOUT, HELDOUT.with_name("parse_blind.jsonl")], ids=lambda p: p.stem)
+def test_rules_parser_meets_the_targets_on_the_heldout_sets(path):
+    labels = read_labels(path)
+    assert len(labels) >= 40
+    result = score(labels, [parse_prompt(label["prompt"]).spec for label in labels])
+    print(f"\nrules backend on {path.name}: {len(labels)} prompts")
     for row in result.rows():
         print(f"{row['field']:18} {row['right']:4d} / {row['total']:3d}  {row['accuracy']:7.1%}")
     for line in result.misses:
