@@ -93,8 +93,6 @@ def test_usd_imports_no_stage():
 PENDING = {
     # garment_from_library builds the import's own body to retarget from: composition for the caller
     "tailor_warp.garments.importer imports tailor_warp.body",
-    # settle re-flattens the pattern (garments.flatten) and packs its UVs: composition for pipeline.py
-    "tailor_warp.sim.settle imports tailor_warp.garments",
 }
 
 

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from tailor_warp.garments.flatten import flattened_pattern, pattern_strain, vertex_of_uv
+from tailor_warp.flatten import flattened_pattern, pattern_strain, vertex_of_uv
 from tailor_warp.garments.pattern_export import pattern_json, pattern_svg
-from tailor_warp.garments.uv_layout import pack_pieces
 from tailor_warp.sewing import garment_seams, panel_outlines
 from tailor_warp.sim.settle import panel_of_uv
 from tailor_warp.types import Garment
+from tailor_warp.uv_layout import pack_pieces
 
 W, H, NU, NV = 0.5, 0.6, 20, 16
 R = W / np.pi

@@ -5,7 +5,7 @@ measurements and design parameters (:mod:`~tailor_warp.garments.designs`), meshe
 triangles (:mod:`~tailor_warp.garments.mesher`), wrapped around the body and sewn into one welded
 mesh (:mod:`~tailor_warp.garments.placement`, :mod:`~tailor_warp.garments.stitch`), relaxed onto
 the body (:mod:`~tailor_warp.garments.relax`), UV-mapped as the flat pattern
-(:mod:`~tailor_warp.garments.uv_layout`) and skinned to the body's skeleton
+(:mod:`~tailor_warp.uv_layout`) and skinned to the body's skeleton
 (:mod:`~tailor_warp.garments.skinning`).
 
 Public API:

@@ -18,9 +18,9 @@ from tailor_warp.garments.relax import body_collider, relax
 from tailor_warp.garments.sizing import body_sizes
 from tailor_warp.garments.skinning import transfer_skin_weights
 from tailor_warp.garments.stitch import stitch
-from tailor_warp.garments.uv_layout import pack_pieces
 from tailor_warp.template_library import TemplateInfo, find_template
 from tailor_warp.types import Body, Garment
+from tailor_warp.uv_layout import pack_pieces
 
 log = logging.getLogger(__name__)
 

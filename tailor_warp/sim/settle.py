@@ -1,7 +1,7 @@
 """The settle: the fitted garments hung on the body under full gravity, delivered as they rest.
 
 A fitted garment is the shape the fit asked for, held up by nothing. The settle first flattens
-each garment's pattern again from its fitted shape (:mod:`tailor_warp.garments.flatten`: the
+each garment's pattern again from its fitted shape (:mod:`tailor_warp.flatten`: the
 pattern the fitted garment is sewn from), then drapes all garments together on the body, resting
 on those patterns, until static equilibrium (the drape's own stop rule: 30 frames at full gravity,
 then static for ``settle_frames`` and verified over ``verify_frames`` more), for at most
@@ -20,9 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from tailor_warp.errors import InvalidParameterError, check_range
+from tailor_warp.flatten import flattened_pattern
 from tailor_warp.sim.drape import Cloth, DrapeSettings, drape
 from tailor_warp.sim.simcheck import garment_fabric, garment_pattern
 from tailor_warp.types import Body, Garment
+from tailor_warp.uv_layout import pack_pieces
 
 log = logging.getLogger(__name__)
 
@@ -63,9 +65,6 @@ def panel_of_uv(garment: Garment) -> np.ndarray:
 
 def _reflattened(garment: Garment, template: np.ndarray | None) -> tuple[Garment, dict | None]:
     """The garment with its pattern flattened again from its vertices (st repacked from it)."""
-    from tailor_warp.garments.flatten import flattened_pattern
-    from tailor_warp.garments.uv_layout import pack_pieces
-
     if garment.pattern_uv is None:
         return garment, None
     pattern, report = flattened_pattern(garment, template)

@@ -2,7 +2,7 @@
 placed so that a print continues across the seams a cutter would match.
 
 A garment's texture coordinates are its flat pattern pieces packed into the unit square at one
-scale, grain along V (:mod:`tailor_warp.garments.uv_layout`), so each chart (UV island) maps to
+scale, grain along V (:mod:`tailor_warp.uv_layout`), so each chart (UV island) maps to
 its panel's coordinates by a scale and a shift. Where the garment carries its sewing pattern
 (``Garment.pattern_uv``, meters, as drawn: a panel cut on the fold has the garment's midline on
 u = 0) that map is fitted to it; otherwise a chart's own centre line in u and lowest point in v are
