@@ -26,10 +26,9 @@ from tailor_warp.types import Body, Garment
 
 SETTLE_PASSES = 3
 MIRROR_EXACT = 1e-4  # m: mirror partners this close to each other's mirror image are kept symmetric
-# weight of the garment's uniform Laplacian in the displacement smoothing, (I + w L) d' = d. The
-# T-pose shirt carried raw onto the muscular male, the older female and the short heavy body had
-# underarm slivers of 0.5-1.7 degrees (the fit then flipped 10-13 faces there); at 1 (about one
-# ring of neighbours) the smallest angle was 15.2-17.9 degrees, 16.3 on the body it was made for
+# weight of the garment's uniform Laplacian in the displacement smoothing, (I + w L) d' = d: about
+# one ring of neighbours, enough that a vertex attached to the arm and its neighbour attached to
+# the torso no longer pull an underarm triangle into a sliver (docs/foreign_garments.md)
 DISPLACEMENT_SMOOTHING = 1.0
 
 

@@ -1,7 +1,7 @@
 """Garments in a pose: the posed-penetration check, and the kinematic pose sequence simcheck drapes through.
 
-The check is measured apart from the code it judges (``garments/skinning.py`` optimises weights
-with our own numpy skinning, :mod:`tailor_warp.posing`): body and garment are posed by
+The check is measured apart from the code it judges (``garments/skinning.py`` transfers the weights
+and :mod:`tailor_warp.posing` poses with our own numpy skinning): body and garment are posed by
 UsdSkel's own linear blend skinning (``UsdSkel.ConcatJointTransforms`` from the pose's local
 joint transforms, then ``UsdSkel.SkinPointsLBS``), and insideness is libigl's winding-number
 signed distance to the posed body.
