@@ -84,22 +84,26 @@ def open_stage(path: Path | str, load: Usd.Stage.InitialLoadSet = Usd.Stage.Load
     return stage
 
 
+def opened_layer(path: Path | str) -> Sdf.Layer:
+    """The layer at ``path`` (the one USD holds open, else read now), or InputFileError."""
+    layer = Sdf.Layer.FindOrOpen(str(path))
+    if layer is None:
+        raise InputFileError(f"USD file {str(path)!r} cannot be opened as a layer")
+    return layer
+
+
 @contextlib.contextmanager
 def edited_layer(path: Path | str) -> Iterator[Sdf.Layer]:
     """The layer at ``path`` to edit; written back atomically when the block ends without error."""
     path = Path(path)
-    layer = Sdf.Layer.FindOrOpen(str(path))
-    if layer is None:
-        raise InputFileError(f"USD file {str(path)!r} cannot be opened as a layer")
+    layer = opened_layer(path)
     yield layer
     export_layer(layer, path)
 
 
 def layer_format(avatar_usda: Path | str) -> str:
     """``usdc`` or ``usda``: the format the avatar's layers are written in (crate unless written with ``--usda``)."""
-    layer = Sdf.Layer.FindOrOpen(str(avatar_usda))
-    if layer is None:
-        raise InputFileError(f"USD file {str(avatar_usda)!r} cannot be opened as a layer")
+    layer = opened_layer(avatar_usda)
     return str(layer.customLayerData.get(LAYER_FORMAT_KEY, "usdc"))
 
 
@@ -116,9 +120,7 @@ def layer_file(avatar_usda: Path | str, stem: str) -> str:
 
 def sublayer_named(root_path: Path | str, stem: str) -> list[str]:
     """The root's sublayer called ``stem`` (in either format) as a one-item list of its file name, or ``[]``."""
-    layer = Sdf.Layer.FindOrOpen(str(root_path))
-    if layer is None:
-        raise InputFileError(f"USD file {str(root_path)!r} cannot be opened as a layer")
+    layer = opened_layer(root_path)
     return [Path(p).name for p in list(layer.subLayerPaths) if Path(p).stem == stem][:1]
 
 
@@ -170,9 +172,7 @@ def listed_layers(root_path: Path | str) -> list[Path]:
     Readers find layers through this (or through the composed stage), never by a hard-coded file name.
     """
     root_path = Path(root_path)
-    layer = Sdf.Layer.FindOrOpen(str(root_path))
-    if layer is None:
-        raise InputFileError(f"USD file {str(root_path)!r} cannot be opened as a layer")
+    layer = opened_layer(root_path)
     found = [root_path.parent / p for p in layer.subLayerPaths]
 
     def visit(spec: Sdf.PrimSpec) -> None:
