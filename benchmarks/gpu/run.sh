@@ -11,7 +11,9 @@
 # Each stage writes its output under $OUT.
 export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
-T="python3 -c 'import sys; from tailor_warp.cli import main; sys.exit(main())'"  # the tailor command
+# the tailor command; -P and batch's cd /tmp: the checkout's tailor_warp/ folder (no templates/ in it)
+# must not shadow the installed package, neither here nor in Ray's workers, which put the driver's cwd on sys.path
+T="python3 -P -c 'import sys; from tailor_warp.cli import main; sys.exit(main())'"
 for stage in "$@"; do case $stage in
 install)
   cd .dev && mkdir -p wheels site
@@ -38,7 +40,7 @@ warm)  # Anny's model built on the machine, then one avatar, which compiles the 
   python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/warm.txt
   eval timeout 400 $T bench generate --device cuda --json 2>&1 | grep -E '^\{|Error|error' | tee -a $OUT/warm.txt ;;
 batch)  # after warm: the same generate jobs through the local pool and Ray, one job at a time on the one GPU
-  eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers 1 --avatars ${AVATARS:-2} --gpus-per-job 1 --json 2>&1 \
+  (cd /tmp && eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers 1 --avatars ${AVATARS:-2} --gpus-per-job 1 --json) 2>&1 \
     | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/batch.jsonl ;;
 vbd)
   timeout 200 python3 $R sim --device cuda --solver vbd --particles 5000 --frames 60 2>&1 | grep -E '^\{|Error|error' | tee $OUT/vbd.jsonl ;;

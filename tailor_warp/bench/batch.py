@@ -108,6 +108,8 @@ def measure(args: argparse.Namespace) -> list[dict]:
             "workers": args.workers,
             "avatars": args.avatars,
             "done": len(result.done),
+            "failed": len(result.failed),
+            "first_failure": next(iter(result.failed.values()), None),  # the reason a row's figure is missing
             "job": "generate" if args.generate else f"idle {args.job_seconds:g} s",
             "seconds": round(result.seconds, 2),
             "avatars_per_hour": result.avatars_per_hour,
