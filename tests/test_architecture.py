@@ -88,22 +88,11 @@ def test_usd_imports_no_stage():
     assert not bad, "usd/ writes layers from data it is given; these reach into stages:\n" + "\n".join(bad)
 
 
-# Stage-to-stage imports not yet moved out, each with what it needs; the test fails when one is
-# gone, so the list only shrinks. (Their modules were being changed by another engineer.)
-PENDING = {
-    # garment_from_library builds the import's own body to retarget from: composition for the caller
-    "tailor_warp.garments.importer imports tailor_warp.body",
-}
-
-
 def test_stages_meet_only_in_their_data():
     found = modules()
-    found_bad = {
+    bad = sorted({
         f"{name} imports tailor_warp.{stage_of(target)}"
         for name, path in found.items() if stage_of(name) and not is_command(name)
         for target in imported(name, path) if stage_of(target) not in (None, stage_of(name))
-    }
-    bad = sorted(found_bad - PENDING)
+    })
     assert not bad, "a stage's own logic calls no other stage (pipeline.py and command modules compose them):\n" + "\n".join(bad)
-    fixed = sorted(PENDING - found_bad)
-    assert not fixed, "no longer imported; remove from PENDING:\n" + "\n".join(fixed)

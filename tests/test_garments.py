@@ -235,7 +235,7 @@ def test_retarget_moves_a_garment_onto_another_body(built, bodies):
     from tailor_warp.kernels import body_mesh, signed_distance
 
     source, target = bodies["average"], bodies["heavy_woman"]
-    moved = retarget_garment(built("tshirt"), source, target)
+    moved = retarget_garment(built("tshirt"), source.vertices, target)
     assert signed_distance(moved.vertices, body_mesh(target.vertices, target.faces, sign="winding")).min() >= -0.002
     direct = built("tshirt", "heavy_woman")
     # roughly aligned with the shirt built for that body: hem and cuffs at the same places

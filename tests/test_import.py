@@ -145,6 +145,20 @@ def test_library_round_trip_onto_another_body(body, tmp_path):
     assert signed_distance(garment.vertices, body_mesh(other.vertices, other.faces, sign="winding")).min() >= -0.002
 
 
+def test_library_entry_without_its_import_body_asks_for_a_reimport(body, tmp_path):
+    from tailor_warp.errors import InputFileError
+    from tailor_warp.garments import build_garment, import_garment
+
+    v, quads = tube()
+    library = tmp_path / "lib"
+    import_garment(write_obj(tmp_path / "t.obj", v, quads), body, "my_tube", category="upper", library_dir=library)
+    with np.load(library / "my_tube.npz") as data:  # the entry as libraries stored it before 2026-12-21
+        arrays = {k: data[k] for k in data.files if k != "body_vertices"}
+    np.savez_compressed(library / "my_tube.npz", **arrays)
+    with pytest.raises(InputFileError, match="import body's vertices.*tailor templates import"):
+        build_garment("my_tube", body, library_dirs=[library])
+
+
 def _tailor(*args):
     return subprocess.run([sys.executable, "-m", "tailor_warp.cli", *args], check=False, capture_output=True, text=True, timeout=600)
 

@@ -51,6 +51,6 @@ def measure(args: argparse.Namespace) -> list[dict]:
     if first is not None:
         other = build_body(BodySpec(phenotypes={"gender": 1.0, "weight": 0.9}))
         started = time.perf_counter()
-        retarget_garment(first, body, other)
+        retarget_garment(first, body.vertices, other)
         rows.append({"template": f"{first.template} retarget", "build_s": round(time.perf_counter() - started, 2)})
     return rows

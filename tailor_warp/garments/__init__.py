@@ -14,7 +14,7 @@ Public API:
 - ``find_template(name, library_dirs=()) -> TemplateInfo``
 - ``build_garment(template, body, design=None, library_dirs=(), edge_length=0.01, name=None,
   device="cpu") -> Garment``: pattern -> mesh -> placed and relaxed -> pattern UVs, skin weights.
-- ``retarget_garment(garment, from_body, to_body) -> Garment``: onto another body of the same
+- ``retarget_garment(garment, from_vertices, to_body) -> Garment``: onto another body of the same
   topology (skinning plus the body-shape difference), in about a second.
 - ``import_garment(path, body, name, category=None, library_dir=None) -> Garment``: a user's OBJ,
   glTF/GLB or USD mesh repaired, UV-mapped, registered to ``body``, optionally added to a library.

@@ -36,7 +36,7 @@ from tailor_warp.garments.register import (
     relaxed_to_source,
     sewing_pattern,
 )
-from tailor_warp.spec import GARMENT_CATEGORIES, BodySpec
+from tailor_warp.spec import GARMENT_CATEGORIES
 from tailor_warp.types import Body, Garment
 
 log = logging.getLogger(__name__)
@@ -310,8 +310,9 @@ def store_in_library(garment: Garment, library_dir: Path | str, body: Body, desc
     from tailor_warp.template_library import TemplateInfo, add_to_library
 
     folder = ensure_writable_dir(Path(library_dir))
+    # the import body's vertices go with the mesh: a later body retargets from them without rebuilding it
     arrays = {"vertices": garment.vertices, "faces": garment.faces, "uv": garment.uv, "uv_faces": garment.uv_faces,
-              "panel_of_face": garment.panel_of_face, "panels": np.array(garment.panels)}
+              "panel_of_face": garment.panel_of_face, "panels": np.array(garment.panels), "body_vertices": body.vertices}
     if garment.pattern_uv is not None:
         arrays["pattern_uv"] = garment.pattern_uv
     write_atomic(folder / f"{garment.name}.npz", lambda tmp: np.savez_compressed(tmp, **arrays))
@@ -323,7 +324,6 @@ def store_in_library(garment: Garment, library_dir: Path | str, body: Body, desc
 
 def garment_from_library(info, body: Body, name: str | None = None, device: str = "cpu") -> Garment:
     """An imported template read from its library and retargeted from its import body onto ``body``."""
-    from tailor_warp.body import build_body
     from tailor_warp.garments.retarget import refined_for_body, retarget_garment
 
     path = Path(info.folder) / str(info.mesh)
@@ -331,12 +331,15 @@ def garment_from_library(info, body: Body, name: str | None = None, device: str 
         raise InputFileError(f"template {info.name!r}: mesh file {str(path)!r} is missing from its library")
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
-    source = build_body(BodySpec(**(info.body or {})))
+    if "body_vertices" not in arrays:
+        raise InputFileError(f"template {info.name!r}: {str(path)!r} was stored without its import body's vertices "
+                             "(a library from before 2026-12-21): import the garment again with 'tailor templates import'")
+    # openings and mirror partners of the mesh as modelled; retargeting skins it to ``body`` afterwards
     garment = _garment(name or info.name, info.category, arrays["vertices"], arrays["faces"].astype(np.int32),
-                       arrays["uv"].astype(np.float32), arrays["uv_faces"].astype(np.int32), source,
+                       arrays["uv"].astype(np.float32), arrays["uv_faces"].astype(np.int32), body,
                        [str(p) for p in arrays["panels"]], arrays["panel_of_face"].astype(np.int32))
     garment = dataclasses.replace(garment, template=info.name, fabric=info.fabric, pattern_uv=arrays.get("pattern_uv"))
-    garment = retarget_garment(garment, source, body, device=device)
+    garment = retarget_garment(garment, arrays["body_vertices"], body, device=device)
     refined = refined_for_body(garment, body)
     if refined is None:
         return garment

@@ -42,16 +42,19 @@ def face_frames(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.stack([t, np.cross(n, t), n], axis=1)
 
 
-def retarget_points(points: np.ndarray, from_body: Body, to_body: Body) -> np.ndarray:
-    """``points`` near ``from_body`` carried, with their offsets, onto ``to_body``."""
-    if from_body.vertices.shape != to_body.vertices.shape or not np.array_equal(from_body.faces, to_body.faces):
+def retarget_points(points: np.ndarray, from_vertices: np.ndarray, to_body: Body) -> np.ndarray:
+    """``points`` near the body ``from_vertices`` carried, with their offsets, onto ``to_body``.
+
+    ``from_vertices`` are another pose-free body of ``to_body``'s mesh (its faces), as every Anny body is.
+    """
+    if np.shape(from_vertices) != to_body.vertices.shape:
         raise InvalidParameterError(
-            f"bodies have {len(from_body.vertices)} and {len(to_body.vertices)} vertices (or different faces): "
+            f"bodies have {len(from_vertices)} and {len(to_body.vertices)} vertices: "
             "expected two bodies of the same topology, as every Anny body is"
         )
-    src = np.asarray(from_body.vertices, dtype=np.float64)
+    src = np.asarray(from_vertices, dtype=np.float64)
     dst = np.asarray(to_body.vertices, dtype=np.float64)
-    faces = np.asarray(from_body.faces)
+    faces = np.asarray(to_body.faces)
     face, bary = nearest_faces(points, src, faces)
     anchor_src = np.einsum("nk,nkd->nd", bary, src[faces[face]])
     local = np.einsum("nij,nj->ni", face_frames(src, faces)[face], np.asarray(points) - anchor_src)
@@ -87,10 +90,11 @@ def smoothed_displacement(vertices: np.ndarray, moved: np.ndarray, faces: np.nda
     return vertices + np.column_stack([solve(d[:, k]) for k in range(3)])
 
 
-def retarget_garment(garment: Garment, from_body: Body, to_body: Body, device: str = "cpu") -> Garment:
-    """``garment`` (built on ``from_body``) moved onto ``to_body``, outside it, skinned to it."""
+def retarget_garment(garment: Garment, from_vertices: np.ndarray, to_body: Body, device: str = "cpu") -> Garment:
+    """``garment`` (built on the body ``from_vertices``, of ``to_body``'s mesh) moved onto ``to_body``,
+    outside it, skinned to it."""
     source = np.asarray(garment.vertices, dtype=np.float64)
-    moved = smoothed_displacement(source, retarget_points(source, from_body, to_body), garment.faces)
+    moved = smoothed_displacement(source, retarget_points(source, from_vertices, to_body), garment.faces)
     collider = body_collider(to_body, device)
     pairs = exact_mirror_pairs(garment)
     for _ in range(SETTLE_PASSES):
