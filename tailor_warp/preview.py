@@ -2,7 +2,8 @@
 
 Three small primitives, used in turn by :func:`render_view`:
 
-- :func:`view_camera`: an orthographic camera for a named view, framed on a bounding box;
+- :func:`view_camera`: an orthographic :class:`tailor_warp.camera.Camera` for a named view, framed on a
+  bounding box;
 - :func:`cast_rays`: one ray per pixel against all meshes (merged into one mesh with a mesh index
   per face, cast by :mod:`tailor_warp.raycast`, the caster the texture views share), giving a hit
   buffer (mesh, face, depth, barycentrics, normal);
@@ -22,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from tailor_warp.atomic import ensure_writable_dir
+from tailor_warp.camera import Camera
 from tailor_warp.errors import (
     InvalidMeshError,
     InvalidParameterError,
@@ -66,30 +68,6 @@ class PreviewMesh:
 
 
 @dataclass
-class Camera:
-    """An orthographic camera: pixel (row, col) casts from ``pixel_origin(row, col)`` along ``direction``.
-
-    ``center`` is a point on the image plane that projects to the image centre; ``right``/``up``
-    span the image plane and ``pixel_size`` is the world size of one (square) pixel.
-    """
-
-    center: np.ndarray  # (3,)
-    direction: np.ndarray  # (3,) unit, from the camera into the scene
-    right: np.ndarray  # (3,) unit, image +column
-    up: np.ndarray  # (3,) unit, image -row
-    pixel_size: float
-    width: int
-    height: int
-    max_distance: float
-
-    def pixel_origins(self) -> np.ndarray:
-        """(H, W, 3) ray origins through the pixel centres, row 0 at the top."""
-        cols = (np.arange(self.width) + 0.5 - 0.5 * self.width) * self.pixel_size
-        rows = (0.5 * self.height - np.arange(self.height) - 0.5) * self.pixel_size
-        return self.center + rows[:, None, None] * self.up + cols[None, :, None] * self.right
-
-
-@dataclass
 class RayHits:
     """What each pixel's ray hit. ``mesh`` is -1 where it missed; ``depth`` is inf there.
 
@@ -100,7 +78,7 @@ class RayHits:
 
     mesh: np.ndarray  # (H, W) int32
     face: np.ndarray  # (H, W) int32
-    depth: np.ndarray  # (H, W) float32, distance from the camera plane
+    depth: np.ndarray  # (H, W) float32, distance along the ray: from the image plane (orthographic) or the eye
     barycentric: np.ndarray  # (H, W, 3) float32
     normal: np.ndarray  # (H, W, 3) float32
 
@@ -153,14 +131,13 @@ def view_camera(bounds_min: np.ndarray, bounds_max: np.ndarray, view: str, width
     pixel_size = span / (1.0 - 2.0 * _MARGIN)
     radius = 0.5 * float(np.linalg.norm(hi - lo)) + pixel_size
     return Camera(
-        center=mid - direction * (2.0 * radius),
+        position=mid - direction * (2.0 * radius),
         direction=direction,
         right=right,
         up=up,
-        pixel_size=float(pixel_size),
         width=int(width),
         height=int(height),
-        max_distance=4.0 * radius,
+        ortho_pixel_size=float(pixel_size),
     )
 
 
@@ -169,8 +146,8 @@ def cast_rays(meshes: list[PreviewMesh], camera: Camera, device: str | None = No
     vertices, faces, face_mesh, face_offsets = _merged(meshes)
     shape = (camera.height, camera.width)
     hits = RayCaster(vertices, faces, device).cast_camera(
-        camera.center, camera.direction, camera.right, camera.up, camera.pixel_size, camera.width, camera.height,
-        perspective=False, max_distance=camera.max_distance,
+        camera.position, camera.direction, camera.right, camera.up, camera.pixel_size(), camera.width, camera.height,
+        perspective=camera.fov_deg is not None, max_distance=camera.reach(vertices),
     )
     face_np = hits.face.reshape(shape)
     depth_np = hits.t.reshape(shape)

@@ -36,7 +36,7 @@ def _camera(meshes, view, width, height):
 
 def _image_coordinates(camera) -> np.ndarray:
     """(H, W, 2) pixel centres in the image plane's (right, up) coordinates."""
-    origins = camera.pixel_origins() - camera.center
+    origins = camera.pixel_origins() - camera.position
     return np.stack([origins @ camera.right, origins @ camera.up], axis=-1)
 
 
@@ -64,11 +64,11 @@ def test_sphere_silhouette_matches_the_projected_hull_and_the_disc():
     sphere = _sphere(0.5)
     camera = _camera([sphere], "front", 241, 241)
     hits = cast_rays([sphere], camera, device="cpu")
-    covered = (hits.mesh == 0).sum() * camera.pixel_size**2
+    covered = (hits.mesh == 0).sum() * camera.pixel_size() ** 2
     # An orthographic view of a convex polyhedron covers exactly the convex hull of its projected
     # vertices; pixel counting errs by a fraction of (perimeter x pixel size).
     hull = ConvexHull(sphere.vertices[:, :2])
-    assert abs(covered - hull.volume) < 0.25 * hull.area * camera.pixel_size
+    assert abs(covered - hull.volume) < 0.25 * hull.area * camera.pixel_size()
     assert covered == pytest.approx(np.pi * 0.5**2, rel=0.01)  # the icosphere is close to round
     assert np.all(np.isinf(hits.depth[hits.mesh < 0])) and np.all(hits.face[hits.mesh < 0] == -1)
 
@@ -116,7 +116,7 @@ def test_triangle_coverage_matches_point_in_triangle_on_pixel_centres():
         camera = _camera([triangle], view, 90, 70)
         covered = cast_rays([triangle], camera, device="cpu").mesh == 0
         pixels = _image_coordinates(camera)
-        projected = np.stack([(corners - camera.center) @ camera.right, (corners - camera.center) @ camera.up], axis=1)
+        projected = np.stack([(corners - camera.position) @ camera.right, (corners - camera.position) @ camera.up], axis=1)
         edge_sides = []
         for k in range(3):
             a, b = projected[k], projected[(k + 1) % 3]

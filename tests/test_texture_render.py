@@ -60,7 +60,7 @@ def test_orthographic_views_match_libigl_ray_casts(cylinder_views):
     all_faces = np.concatenate([faces, np.asarray(band.faces) + len(vertices)]).astype(np.int64)
     for render in renders[:2]:
         camera = render.camera
-        size = camera.extent / camera.height
+        size = camera.pixel_size()
         for row in range(1, camera.height, 6):
             for col in range(2, camera.width, 6):
                 offset = (col + 0.5 - camera.width / 2) * size * camera.right + (camera.height / 2 - row - 0.5) * size * camera.up

@@ -1,7 +1,7 @@
 """A differentiable normal-map renderer: orthographic cameras on a sphere around the garment.
 
 Two orthogonal steps, as nvdiffrast splits them: *visibility* (which face each pixel sees) by
-the one Warp ray caster (:mod:`tailor_warp.raycast`, the previews' camera), which has no gradient; then *shading* in torch, which does. For the
+the one Warp ray caster (:mod:`tailor_warp.raycast`, on a :class:`tailor_warp.camera.Camera`), which has no gradient; then *shading* in torch, which does. For the
 face a pixel sees we recompute the ray/triangle barycentrics (Moller-Trumbore) and the area-weighted
 vertex normals from the vertex positions, so the interpolated normal is differentiable with respect
 to every vertex of that face and its neighbours. Silhouettes carry no gradient (there is no
@@ -19,7 +19,7 @@ import math
 import numpy as np
 import torch
 
-from tailor_warp.preview import Camera
+from tailor_warp.camera import Camera
 from tailor_warp.raycast import RayCaster
 
 PLANE_DISTANCE = 4.0  # the image plane sits this far from the center, outside the [-1, 1] cube
@@ -34,9 +34,8 @@ def orbit_camera(azimuth_deg: float, elevation_deg: float, resolution: int, half
     right = np.cross(np.array([0.0, 1.0, 0.0]), eye)
     right /= np.linalg.norm(right)  # elevations stay inside (-90, 90), so this never degenerates
     up = np.cross(eye, right)
-    return Camera(center=np.asarray(center, dtype=np.float64) + PLANE_DISTANCE * eye, direction=-eye, right=right, up=up,
-                  pixel_size=2.0 * half_extent / resolution, width=int(resolution), height=int(resolution),
-                  max_distance=100.0)
+    return Camera(position=np.asarray(center, dtype=np.float64) + PLANE_DISTANCE * eye, direction=-eye, right=right, up=up,
+                  width=int(resolution), height=int(resolution), ortho_pixel_size=2.0 * half_extent / resolution)
 
 
 def random_cameras(count: int, rng: np.random.Generator, resolution: int, elevation_deg: tuple[float, float] = (-10.0, 30.0),
@@ -48,8 +47,8 @@ def random_cameras(count: int, rng: np.random.Generator, resolution: int, elevat
 def visible_faces(vertices: np.ndarray, faces: np.ndarray, camera: Camera, device: str | None = None) -> np.ndarray:
     """The face each pixel sees, ``(H*W,)`` int, -1 where the ray misses the mesh; cast on ``device``."""
     hits = RayCaster(vertices, faces, device).cast_camera(
-        camera.center, camera.direction, camera.right, camera.up, camera.pixel_size, camera.width, camera.height,
-        perspective=False, max_distance=camera.max_distance,
+        camera.position, camera.direction, camera.right, camera.up, camera.pixel_size(), camera.width, camera.height,
+        perspective=camera.fov_deg is not None, max_distance=camera.reach(vertices),
     )
     return hits.face
 

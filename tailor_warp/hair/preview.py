@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tailor_warp.camera import Camera
+
 SAMPLE_SPACING_PX = 1.5
 DEPTH_TOLERANCE_M = 0.002  # a strand this far behind the hit surface still shows (hair lies on the skin)
 
@@ -38,10 +40,10 @@ def strand_bounds(strands: list[PreviewStrands], lo: np.ndarray, hi: np.ndarray)
     return lo, hi
 
 
-def draw_strands(image: np.ndarray, depth: np.ndarray, camera, strands: list[PreviewStrands], thickness: int = 1) -> np.ndarray:
+def draw_strands(image: np.ndarray, depth: np.ndarray, camera: Camera, strands: list[PreviewStrands], thickness: int = 1) -> np.ndarray:
     """``image`` (H, W, 3) uint8 with the strands drawn over it where they are in front of ``depth``.
 
-    ``camera`` is the preview's orthographic :class:`tailor_warp.preview.Camera`; ``depth`` its
+    ``camera`` is the preview's orthographic :class:`tailor_warp.camera.Camera`; ``depth`` its
     ray hits' distances (inf where the ray missed); ``thickness`` the splat's side in pixels.
     """
     height, width = depth.shape
@@ -54,12 +56,12 @@ def draw_strands(image: np.ndarray, depth: np.ndarray, camera, strands: list[Pre
         p = np.asarray(strand.points, dtype=np.float64)
         a, b = p[:, :-1].reshape(-1, 3), p[:, 1:].reshape(-1, 3)
         along = np.tile(np.arange(p.shape[1] - 1) / (p.shape[1] - 1), p.shape[0])
-        n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=1) / camera.pixel_size / SAMPLE_SPACING_PX).astype(np.int64))
+        n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=1) / camera.pixel_size() / SAMPLE_SPACING_PX).astype(np.int64))
         segment = np.repeat(np.arange(len(a)), n)
         f = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
-        rel = a[segment] + f[:, None] * (b - a)[segment] - camera.center
-        col = np.floor(rel @ camera.right / camera.pixel_size + 0.5 * width).astype(np.int64)
-        row = np.floor(0.5 * height - rel @ camera.up / camera.pixel_size).astype(np.int64)
+        rel = a[segment] + f[:, None] * (b - a)[segment] - camera.position
+        col = np.floor(rel @ camera.right / camera.pixel_size() + 0.5 * width).astype(np.int64)
+        row = np.floor(0.5 * height - rel @ camera.up / camera.pixel_size()).astype(np.int64)
         z = rel @ camera.direction
         ok = (row >= 0) & (row < height) & (col >= 0) & (col < width)
         ok[ok] = z[ok] <= depth.reshape(-1)[row[ok] * width + col[ok]] + DEPTH_TOLERANCE_M

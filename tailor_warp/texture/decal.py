@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
+from tailor_warp.camera import Camera
 from tailor_warp.errors import InputFileError, InvalidParameterError
 from tailor_warp.texture.bake import bake
 from tailor_warp.texture.procedural import linear_from_srgb, srgb_from_linear
-from tailor_warp.texture.render import ViewCamera, render_views
+from tailor_warp.texture.render import render_views
 from tailor_warp.types import Garment
 
 PLACEMENTS = {"chest": np.array([0.0, 0.0, -1.0]), "back": np.array([0.0, 0.0, 1.0])}  # view directions
@@ -49,7 +50,10 @@ def apply_decal(albedo: np.ndarray, garment: Garment, decal: np.ndarray, placeme
     centre = np.array([0.0, lo[1] + PLACEMENT_HEIGHT * (hi[1] - lo[1]), 0.5 * (lo[2] + hi[2])])
     extent = 1.2 * width_cm / 100.0 * max(1.0, decal.shape[0] / decal.shape[1])
     reach = float(np.linalg.norm(hi - lo)) + 1.0
-    camera = ViewCamera(centre - reach * direction, direction, np.array([0.0, 1.0, 0.0]), _VIEW_PIXELS, _VIEW_PIXELS, None, extent)
+    up = np.array([0.0, 1.0, 0.0])
+    right = np.cross(direction, up)
+    right /= np.linalg.norm(right)
+    camera = Camera(centre - reach * direction, direction, right, up, _VIEW_PIXELS, _VIEW_PIXELS, ortho_pixel_size=extent / _VIEW_PIXELS)
     render = render_views(garment.vertices, garment.faces, garment.uv, garment.uv_faces, [camera], occluders, device)[0]
     image = _placed(decal, camera, width_cm / 100.0)
     size = albedo.shape[0]
@@ -61,11 +65,11 @@ def apply_decal(albedo: np.ndarray, garment: Garment, decal: np.ndarray, placeme
     return srgb_from_linear(linear).astype(np.float32), landed
 
 
-def _placed(decal: np.ndarray, camera: ViewCamera, width: float) -> np.ndarray:
+def _placed(decal: np.ndarray, camera: Camera, width: float) -> np.ndarray:
     """The decal resampled into the view: ``width`` meters wide, centred, transparent around it."""
     import OpenImageIO as oiio
 
-    pixel = camera.extent / camera.height
+    pixel = camera.pixel_size()
     cols = max(round(width / pixel), 1)
     rows = max(round(cols * decal.shape[0] / decal.shape[1]), 1)
     resized = oiio.ImageBufAlgo.resize(oiio.ImageBuf(np.ascontiguousarray(decal)), roi=oiio.ROI(0, cols, 0, rows, 0, 1, 0, 4))

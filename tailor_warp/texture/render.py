@@ -6,9 +6,10 @@ moves images between the views and the pattern's UV texture. Rays come from the 
 previews use (:mod:`tailor_warp.raycast`), on the CPU or CUDA; one kernel per view writes every
 buffer on that device (a GPU bake reads them there), and the numpy images are made on first use.
 
-Conventions (docs/ARCHITECTURE.md): Y up, the body faces +Z. Pixel (row, col) has its centre at
+Conventions (docs/ARCHITECTURE.md): Y up, the body faces +Z. Each view is a
+:class:`tailor_warp.camera.Camera`: pixel (row, col) has its centre at
 ``(col + 0.5 - W / 2, H / 2 - row - 0.5)`` pixels from the image centre along (right, up), row 0
-at the top; ``right = direction x up``. Depth is the distance along the view axis, not along the ray.
+at the top; here ``right = direction x up``. Depth is the distance along the view axis, not along the ray.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from functools import cached_property
 import numpy as np
 import warp as wp
 
+from tailor_warp.camera import Camera
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.mesh_arrays import checked_mesh
 from tailor_warp.raycast import RayCaster, camera_ray
@@ -26,53 +28,6 @@ from tailor_warp.raycast import RayCaster, camera_ray
 _MARGIN = 0.05  # fraction of the image left empty on each side of the framed box
 _TILE = wp.constant(8)  # side in pixels of the tiles a view culls its rays by: only tiles some garment triangle may cover cast
 PERSPECTIVE_FOV_DEG = 30.0
-
-
-@dataclass
-class ViewCamera:
-    """An orthographic (``fov_deg is None``) or perspective camera.
-
-    Orthographic: rays run along ``direction`` from the plane through ``position`` (a point on the
-    image's centre line, behind the subject); the image is ``extent`` world units tall.
-    Perspective: rays leave the eye ``position``; ``fov_deg`` is the vertical field of view.
-    """
-
-    position: np.ndarray  # (3,)
-    direction: np.ndarray  # (3,) unit, into the scene
-    up: np.ndarray  # (3,) unit, image -row
-    width: int
-    height: int
-    fov_deg: float | None
-    extent: float
-
-    @property
-    def right(self) -> np.ndarray:
-        right = np.cross(self.direction, self.up)
-        return right / np.linalg.norm(right)
-
-    def pixel_size(self, depth: np.ndarray | float = 1.0) -> np.ndarray | float:
-        """World size of one pixel at ``depth`` along the view axis (orthographic: the same everywhere)."""
-        if self.fov_deg is None:
-            return self.extent / self.height
-        return np.asarray(depth) * (2.0 * np.tan(np.radians(self.fov_deg) / 2.0) / self.height)
-
-    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Continuous (col, row) of ``points`` (integers at pixel centres) and their depth along the axis."""
-        rel = np.asarray(points, dtype=np.float64) - self.position
-        depth = rel @ self.direction
-        scale = self.pixel_size(depth) if self.fov_deg is not None else self.pixel_size()
-        scale = np.where(np.abs(scale) > 1e-12, scale, 1e-12)
-        col = (rel @ self.right) / scale + 0.5 * self.width - 0.5
-        row = 0.5 * self.height - 0.5 - (rel @ self.up) / scale
-        return col, row, depth
-
-    def ray_directions(self, points: np.ndarray) -> np.ndarray:
-        """(N, 3) unit directions from the camera toward ``points`` (orthographic: ``direction``)."""
-        points = np.asarray(points, dtype=np.float64)
-        if self.fov_deg is None:
-            return np.broadcast_to(self.direction, points.shape)
-        rel = points - self.position
-        return rel / np.maximum(np.linalg.norm(rel, axis=1, keepdims=True), 1e-12)
 
 
 @dataclass
@@ -117,7 +72,7 @@ class ViewRender:
     :func:`tailor_warp.texture.bake.bake` needs to find the 3D point of every texel.
     """
 
-    camera: ViewCamera
+    camera: Camera
     buffers: ViewBuffers
     surface: SurfaceMesh
     device: str = "cpu"  # the Warp device it was rendered on, where bakes of it run too
@@ -164,7 +119,7 @@ def equator_cameras(
     resolution: int = 1024,
     perspective: bool = False,
     top_bottom: bool = False,
-) -> list[ViewCamera]:
+) -> list[Camera]:
     """``count`` square cameras evenly spaced around the Y axis, all framing the box; optionally top and bottom.
 
     View ``i`` looks from the azimuth ``2 pi i / count`` measured from +Z toward +X, so view 0
@@ -189,13 +144,15 @@ def equator_cameras(
         views.append((np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])))
     cameras = []
     for direction, up in views:
+        right = np.cross(direction, up)
+        right /= np.linalg.norm(right)
         if perspective:
-            half = np.radians(PERSPECTIVE_FOV_DEG) / 2.0
-            distance = radius / np.sin(half) / (1.0 - 2.0 * _MARGIN)
-            cameras.append(ViewCamera(centre - distance * direction, direction, up, resolution, resolution,
-                                      PERSPECTIVE_FOV_DEG, 2.0 * distance * np.tan(half)))
+            distance = radius / np.sin(np.radians(PERSPECTIVE_FOV_DEG) / 2.0) / (1.0 - 2.0 * _MARGIN)
+            cameras.append(Camera(centre - distance * direction, direction, right, up, resolution, resolution,
+                                  fov_deg=PERSPECTIVE_FOV_DEG))
         else:
-            cameras.append(ViewCamera(centre - 2.0 * radius * direction, direction, up, resolution, resolution, None, extent))
+            cameras.append(Camera(centre - 2.0 * radius * direction, direction, right, up, resolution, resolution,
+                                  ortho_pixel_size=extent / resolution))
     return cameras
 
 
@@ -204,7 +161,7 @@ def render_views(
     faces: np.ndarray,
     uv: np.ndarray,
     uv_faces: np.ndarray,
-    cameras: list[ViewCamera],
+    cameras: list[Camera],
     occluders: tuple | list = (),
     device: str | None = None,
 ) -> list[ViewRender]:
@@ -227,7 +184,7 @@ def render_views(
                    ((surface.vertices, wp.vec3), (surface.uv, wp.vec2))]
         corners = [wp.array(np.asarray(a, dtype=np.int32), dtype=wp.vec3i) for a in (surface.faces, surface.uv_faces)]
         for camera in cameras:
-            reach = float(np.linalg.norm(all_vertices - camera.position, axis=1).max()) + float(camera.extent) + 1.0
+            reach = camera.reach(all_vertices)
             shape = (camera.height, camera.width)
             buffers = ViewBuffers(wp.empty(shape, dtype=wp.int32), wp.empty(shape, dtype=wp.float32),
                                   wp.empty(shape, dtype=wp.vec3), wp.empty(shape, dtype=wp.vec2), wp.empty(shape, dtype=wp.vec3))
