@@ -18,8 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tailor_warp.errors import InvalidParameterError
-
 __all__ = ["Camera"]
 
 
@@ -43,7 +41,7 @@ class Camera:
 
     def __post_init__(self):
         if (self.fov_deg is None) == (self.ortho_pixel_size is None):
-            raise InvalidParameterError(
+            raise ValueError(  # a caller's bug, not the user's input (exit 1)
                 f"camera: fov_deg={self.fov_deg!r}, ortho_pixel_size={self.ortho_pixel_size!r}: "
                 "expected exactly one (perspective or orthographic)"
             )
