@@ -46,6 +46,14 @@ class Camera:
                 "expected exactly one (perspective or orthographic)"
             )
 
+    @classmethod
+    def looking_along(cls, position: np.ndarray, direction: np.ndarray, up: np.ndarray, width: int, height: int,
+                      ortho_pixel_size: float | None = None, fov_deg: float | None = None) -> Camera:
+        """The camera at ``position`` looking along ``direction`` with image-up ``up``: ``right = direction x up``."""
+        right = np.cross(direction, up)
+        right /= np.linalg.norm(right)
+        return cls(position, direction, right, up, width, height, ortho_pixel_size, fov_deg)
+
     def pixel_size(self, depth: np.ndarray | float = 1.0) -> np.ndarray | float:
         """World size of one pixel at ``depth`` along the view axis (orthographic: the same everywhere)."""
         if self.fov_deg is None:

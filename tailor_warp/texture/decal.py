@@ -50,10 +50,8 @@ def apply_decal(albedo: np.ndarray, garment: Garment, decal: np.ndarray, placeme
     centre = np.array([0.0, lo[1] + PLACEMENT_HEIGHT * (hi[1] - lo[1]), 0.5 * (lo[2] + hi[2])])
     extent = 1.2 * width_cm / 100.0 * max(1.0, decal.shape[0] / decal.shape[1])
     reach = float(np.linalg.norm(hi - lo)) + 1.0
-    up = np.array([0.0, 1.0, 0.0])
-    right = np.cross(direction, up)
-    right /= np.linalg.norm(right)
-    camera = Camera(centre - reach * direction, direction, right, up, _VIEW_PIXELS, _VIEW_PIXELS, ortho_pixel_size=extent / _VIEW_PIXELS)
+    camera = Camera.looking_along(centre - reach * direction, direction, np.array([0.0, 1.0, 0.0]), _VIEW_PIXELS, _VIEW_PIXELS,
+                                  ortho_pixel_size=extent / _VIEW_PIXELS)
     render = render_views(garment.vertices, garment.faces, garment.uv, garment.uv_faces, [camera], occluders, device)[0]
     image = _placed(decal, camera, width_cm / 100.0)
     size = albedo.shape[0]

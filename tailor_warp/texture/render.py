@@ -9,7 +9,7 @@ buffer on that device (a GPU bake reads them there), and the numpy images are ma
 Conventions (docs/ARCHITECTURE.md): Y up, the body faces +Z. Each view is a
 :class:`tailor_warp.camera.Camera`: pixel (row, col) has its centre at
 ``(col + 0.5 - W / 2, H / 2 - row - 0.5)`` pixels from the image centre along (right, up), row 0
-at the top; here ``right = direction x up``. Depth is the distance along the view axis, not along the ray.
+at the top; ``right = direction x up`` (:meth:`Camera.looking_along`). Depth is the distance along the view axis, not along the ray.
 """
 
 from __future__ import annotations
@@ -144,15 +144,13 @@ def equator_cameras(
         views.append((np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])))
     cameras = []
     for direction, up in views:
-        right = np.cross(direction, up)
-        right /= np.linalg.norm(right)
         if perspective:
             distance = radius / np.sin(np.radians(PERSPECTIVE_FOV_DEG) / 2.0) / (1.0 - 2.0 * _MARGIN)
-            cameras.append(Camera(centre - distance * direction, direction, right, up, resolution, resolution,
-                                  fov_deg=PERSPECTIVE_FOV_DEG))
+            cameras.append(Camera.looking_along(centre - distance * direction, direction, up, resolution, resolution,
+                                                fov_deg=PERSPECTIVE_FOV_DEG))
         else:
-            cameras.append(Camera(centre - 2.0 * radius * direction, direction, right, up, resolution, resolution,
-                                  ortho_pixel_size=extent / resolution))
+            cameras.append(Camera.looking_along(centre - 2.0 * radius * direction, direction, up, resolution, resolution,
+                                                ortho_pixel_size=extent / resolution))
     return cameras
 
 
