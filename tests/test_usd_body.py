@@ -165,3 +165,15 @@ def test_read_body_of_a_non_avatar_is_an_input_error(tmp_path):
     save_stage(new_layer_stage(), tmp_path / "empty.usda")
     with pytest.raises(InputFileError, match="has no body"):
         read_body(tmp_path / "empty.usda")
+
+
+def test_skinned_layer_stage_roots_a_component_skelroot_bound_to_the_skeleton():
+    from pxr import Kind
+
+    from tailor_warp.usd.skinned import skinned_layer_stage
+
+    stage = skinned_layer_stage()
+    root = stage.GetPrimAtPath("/Avatar")
+    assert root.IsA(UsdSkel.Root)
+    assert Usd.ModelAPI(root).GetKind() == Kind.Tokens.component
+    assert UsdSkel.BindingAPI(root).GetSkeletonRel().GetTargets() == [SKELETON_PATH]

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import igl
 import numpy as np
-from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 from scipy.spatial import cKDTree
 
 from tailor_warp.errors import InputFileError
@@ -41,8 +41,8 @@ from tailor_warp.spec import BodySpec
 from tailor_warp.types import Body, Skeleton
 from tailor_warp.usd.materials import bind_material, define_preview_material
 from tailor_warp.usd.physics import author_collider
-from tailor_warp.usd.skinned import SKELETON_PATH, author_skin, bind_skeleton, define_skinned_mesh, extent, read_skin
-from tailor_warp.usd.stage import AVATAR_PATH, new_layer_stage, open_stage, save_stage, tailor_attribute
+from tailor_warp.usd.skinned import SKELETON_PATH, author_skin, define_skinned_mesh, extent, read_skin, skinned_layer_stage
+from tailor_warp.usd.stage import AVATAR_PATH, open_stage, save_stage, tailor_attribute
 
 REST_ANIMATION_PATH = f"{SKELETON_PATH}/RestPose"
 BODY_PATH = f"{AVATAR_PATH}/Body"
@@ -79,10 +79,7 @@ def rest_local_transforms(skeleton: Skeleton) -> Vt.Matrix4dArray:
 
 def body_stage(body: Body, albedo_rel_path: str) -> Usd.Stage:
     """The body layer as an in-memory stage (Y up, meters, ``/Avatar`` default prim)."""
-    stage = new_layer_stage()
-    root = UsdSkel.Root.Define(stage, AVATAR_PATH)
-    Usd.ModelAPI(root).SetKind(Kind.Tokens.component)
-    bind_skeleton(root.GetPrim())
+    stage = skinned_layer_stage()
 
     skeleton = body.skeleton
     joints = joint_paths(skeleton)

@@ -31,7 +31,7 @@ import re
 from pathlib import Path
 
 import numpy as np
-from pxr import Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Sdf, Usd, UsdGeom, Vt
 
 from tailor_warp.atomic import ensure_writable_dir
 from tailor_warp.errors import InputFileError
@@ -39,13 +39,12 @@ from tailor_warp.types import Garment
 from tailor_warp.usd.materials import bind_material, define_preview_material, existing_maps, write_albedo_png
 from tailor_warp.usd.pattern import author_pattern, read_pattern
 from tailor_warp.usd.physics import author_fabric
-from tailor_warp.usd.skinned import author_shape, bind_skeleton, define_skinned_mesh, read_skin
+from tailor_warp.usd.skinned import author_shape, define_skinned_mesh, read_skin, skinned_layer_stage
 from tailor_warp.usd.stage import (
     AVATAR_PATH,
     add_payload,
     export_with_sublayers,
     layer_file,
-    new_layer_stage,
     open_stage,
     sublayer_named,
     tailor_attribute,
@@ -83,10 +82,7 @@ def material_path(name: str) -> str:
 def garment_stage(garment: Garment, albedo_rel_path: str, fabric=None, maps: dict[str, str] | None = None) -> Usd.Stage:
     """The garment layer as an in-memory stage; ``fabric`` is the preset (``tailor_warp.sim.fabrics.Fabric``)
     whose numbers go on the mesh, ``maps`` wires more textures (see ``usd.materials.existing_maps``)."""
-    stage = new_layer_stage()
-    root = UsdSkel.Root.Define(stage, AVATAR_PATH)
-    Usd.ModelAPI(root).SetKind(Kind.Tokens.component)
-    bind_skeleton(root.GetPrim())
+    stage = skinned_layer_stage()
     UsdGeom.Scope.Define(stage, GARMENTS_PATH)
 
     faces = np.asarray(garment.faces, dtype=np.int32)

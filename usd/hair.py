@@ -24,19 +24,18 @@ import json
 from pathlib import Path
 
 import numpy as np
-from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from tailor_warp.errors import InputFileError
 from tailor_warp.spec import HairSpec
 from tailor_warp.types import Body, Groom, Hair
 from tailor_warp.usd.garment import BODY_STEM
-from tailor_warp.usd.skinned import bind_skeleton
+from tailor_warp.usd.skinned import skinned_layer_stage
 from tailor_warp.usd.stage import (
     AVATAR_PATH,
     add_payload,
     export_with_sublayers,
     layer_file,
-    new_layer_stage,
     open_stage,
     sublayer_named,
     tailor_attribute,
@@ -49,10 +48,7 @@ HAIR_STEM = "hair"
 
 def hair_stage(hair: Hair, body: Body) -> Usd.Stage:
     """The hair layer as an in-memory stage."""
-    stage = new_layer_stage()
-    root = UsdSkel.Root.Define(stage, AVATAR_PATH)
-    Usd.ModelAPI(root).SetKind(Kind.Tokens.component)
-    bind_skeleton(root.GetPrim())
+    stage = skinned_layer_stage()
     scope = UsdGeom.Scope.Define(stage, HAIR_PATH).GetPrim()
     _author_spec(scope, hair)
     for groom in hair.grooms:

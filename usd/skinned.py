@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import igl
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
-from tailor_warp.usd.stage import AVATAR_PATH
+from tailor_warp.usd.stage import AVATAR_PATH, new_layer_stage
 
 SKELETON_PATH = f"{AVATAR_PATH}/Skeleton"
 
@@ -22,6 +22,19 @@ SKELETON_PATH = f"{AVATAR_PATH}/Skeleton"
 def bind_skeleton(prim: Usd.Prim) -> None:
     """``skel:skeleton`` -> ``/Avatar/Skeleton`` on ``prim`` (the SkelRoot), inherited by every skinned prim below."""
     UsdSkel.BindingAPI.Apply(prim).CreateSkeletonRel().SetTargets([Sdf.Path(SKELETON_PATH)])
+
+
+def skinned_layer_stage() -> Usd.Stage:
+    """A new layer stage whose ``/Avatar`` is a component SkelRoot bound to ``/Avatar/Skeleton``.
+
+    Every layer holding skinned prims (body, garments, hair) starts this way, so each one opened
+    alone binds its prims to the skeleton it composes, and a payload of it names no outside target.
+    """
+    stage = new_layer_stage()
+    root = UsdSkel.Root.Define(stage, AVATAR_PATH)
+    Usd.ModelAPI(root).SetKind(Kind.Tokens.component)
+    bind_skeleton(root.GetPrim())
+    return stage
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -84,4 +97,4 @@ def read_skin(prim: Usd.Prim) -> tuple[np.ndarray, np.ndarray]:
             np.asarray(weights_pv.Get(), dtype=np.float32).reshape(-1, k))
 
 
-__all__ = ["SKELETON_PATH", "author_shape", "author_skin", "bind_skeleton", "define_skinned_mesh", "extent", "read_skin", "vertex_normals"]
+__all__ = ["SKELETON_PATH", "author_shape", "author_skin", "bind_skeleton", "define_skinned_mesh", "extent", "read_skin", "skinned_layer_stage", "vertex_normals"]
