@@ -1,4 +1,4 @@
-"""Image files: 8-bit sRGB PNGs written with OpenImageIO, atomically."""
+"""Images: 8-bit sRGB PNG files written with OpenImageIO, atomically, and bilinear lookups at USD ``st``."""
 
 from __future__ import annotations
 
@@ -26,3 +26,21 @@ def write_png(path: Path | str, image: np.ndarray) -> Path:
         if not ok:
             raise OSError(f"OpenImageIO could not write {str(path)!r}: {out.geterror()}")
     return path
+
+
+def bilinear_at_st(image: np.ndarray, st: np.ndarray) -> np.ndarray:
+    """(N, C) bilinear lookups of an (H, W, C) image at (N, 2) USD ``st``, clamped to the edge texels.
+
+    ``st`` (0, 0) is the bottom-left corner of the image and texel centres sit half a texel in, as
+    renderers read USD textures; the result keeps the precision of ``image`` times float64 weights,
+    so each caller casts it as its consumer needs (the preview shades in float64, bakes store float32).
+    """
+    rows, cols = image.shape[:2]
+    x = np.clip(st[:, 0] * cols - 0.5, 0.0, cols - 1.0)
+    y = np.clip((1.0 - st[:, 1]) * rows - 0.5, 0.0, rows - 1.0)
+    x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
+    x1, y1 = np.minimum(x0 + 1, cols - 1), np.minimum(y0 + 1, rows - 1)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    top = image[y0, x0] * (1 - fx) + image[y0, x1] * fx
+    bottom = image[y1, x0] * (1 - fx) + image[y1, x1] * fx
+    return top * (1 - fy) + bottom * fy

@@ -29,7 +29,7 @@ from tailor_warp.errors import (
     InvalidParameterError,
     unknown_name_error,
 )
-from tailor_warp.images import write_png
+from tailor_warp.images import bilinear_at_st, write_png
 from tailor_warp.mesh_arrays import checked_mesh
 from tailor_warp.raycast import RayCaster
 from tailor_warp.types import Body, Garment
@@ -323,15 +323,7 @@ def _base_colors(mesh: PreviewMesh, face: np.ndarray, bary: np.ndarray) -> np.nd
     texture = np.asarray(mesh.texture)
     texture = texture / 255.0 if np.issubdtype(texture.dtype, np.integer) else texture.astype(np.float64)
     uv = np.einsum("nk,nkd->nd", bary, np.asarray(mesh.uv, dtype=np.float64)[np.asarray(mesh.uv_faces)[face]])
-    rows, cols = texture.shape[:2]
-    x = np.clip(uv[:, 0] * cols - 0.5, 0.0, cols - 1.0)
-    y = np.clip((1.0 - uv[:, 1]) * rows - 0.5, 0.0, rows - 1.0)  # st (0, 0) is the bottom-left texel
-    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
-    x1, y1 = np.minimum(x0 + 1, cols - 1), np.minimum(y0 + 1, rows - 1)
-    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
-    top = texture[y0, x0] * (1 - fx) + texture[y0, x1] * fx
-    bottom = texture[y1, x0] * (1 - fx) + texture[y1, x1] * fx
-    return top * (1 - fy) + bottom * fy
+    return bilinear_at_st(texture, uv)
 
 
 def _to_linear(srgb: np.ndarray) -> np.ndarray:

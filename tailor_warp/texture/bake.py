@@ -28,6 +28,7 @@ import numpy as np
 import warp as wp
 
 from tailor_warp.errors import InvalidParameterError
+from tailor_warp.images import bilinear_at_st
 from tailor_warp.texture.rasterize import Raster, rasterize
 from tailor_warp.texture.render import SurfaceMesh, ViewRender
 
@@ -137,16 +138,8 @@ def reproject(texture: np.ndarray, renders: list[ViewRender]) -> list[np.ndarray
 
 
 def sample_texture(texture: np.ndarray, st: np.ndarray) -> np.ndarray:
-    """(N, C) bilinear lookups of an (H, W, C) texture at USD ``st`` (clamped to the edge texels)."""
-    rows, cols = texture.shape[:2]
-    x = np.clip(st[:, 0] * cols - 0.5, 0.0, cols - 1.0)
-    y = np.clip((1.0 - st[:, 1]) * rows - 0.5, 0.0, rows - 1.0)
-    x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
-    x1, y1 = np.minimum(x0 + 1, cols - 1), np.minimum(y0 + 1, rows - 1)
-    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
-    top = texture[y0, x0] * (1 - fx) + texture[y0, x1] * fx
-    bottom = texture[y1, x0] * (1 - fx) + texture[y1, x1] * fx
-    return (top * (1 - fy) + bottom * fy).astype(np.float32)
+    """(N, C) float32 bilinear lookups of an (H, W, C) texture at USD ``st`` (clamped to the edge texels)."""
+    return bilinear_at_st(texture, st).astype(np.float32)
 
 
 def _rasterized(surface: SurfaceMesh, size: int, device: str | None) -> Raster:
