@@ -20,7 +20,6 @@ SD3 pipeline does.
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from tailor_warp.diffusers_import import import_diffusers
+from tailor_warp.diffusers_import import import_diffusers, model_index
 from tailor_warp.errors import InputFileError, InvalidParameterError
 from tailor_warp.fit.render import random_cameras, render_normals
 
@@ -126,11 +125,7 @@ class ISMGuidance:
         Components the directory lacks (often the T5 encoder, which SD3 can run without) load as None.
         """
         model_dir = Path(model_dir)
-        index_path = model_dir / "model_index.json"
-        if not index_path.is_file():
-            raise InputFileError(f"model directory {str(model_dir)!r} has no model_index.json: expected a local "
-                                 "diffusers Stable Diffusion 3 folder (as written by save_pretrained)")
-        index = json.loads(index_path.read_text())
+        index = model_index(model_dir, "model directory", "Stable Diffusion 3 folder (as written by save_pretrained)")
         diffusers = import_diffusers("ISM guidance")
         missing = {name: None for name in ("text_encoder_3", "tokenizer_3", "image_encoder", "feature_extractor")
                    if index.get(name, [None])[0] is None}

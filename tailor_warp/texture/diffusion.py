@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from tailor_warp.diffusers_import import import_diffusers
+from tailor_warp.diffusers_import import import_diffusers, model_index
 from tailor_warp.errors import InputFileError, InvalidParameterError, check_range
 from tailor_warp.progress import progress_bar
 from tailor_warp.texture.bake import bake, reproject
@@ -102,11 +101,8 @@ def load_texture_pipeline(model_dir: str | Path, device: str = "cpu", dtype: tor
     """A ``StableDiffusionXLControlNetPipeline`` from a local folder (``model_index.json`` and its
     components, as ``save_pretrained`` writes them); never downloads."""
     model_dir = Path(model_dir)
-    index_path = model_dir / "model_index.json"
-    if not index_path.is_file():
-        raise InputFileError(f"texture model {str(model_dir)!r} has no model_index.json: expected a local diffusers "
-                             f"{PIPELINE_CLASS} folder (SDXL with a depth ControlNet, as written by save_pretrained)")
-    index = json.loads(index_path.read_text())
+    index = model_index(model_dir, "texture model",
+                        f"{PIPELINE_CLASS} folder (SDXL with a depth ControlNet, as written by save_pretrained)")
     if index.get("_class_name") != PIPELINE_CLASS:
         raise InputFileError(f"texture model {str(model_dir)!r} is a {index.get('_class_name')!r}: expected a {PIPELINE_CLASS} "
                              "folder (SDXL with a depth ControlNet in its controlnet/ subfolder)")
