@@ -322,8 +322,7 @@ class _Denoiser:
     def decode(self, latents: torch.Tensor) -> list[np.ndarray]:
         """(H, W, 3) float32 images in [0, 1], one view at a time (float32 where the VAE overflows in half)."""
         vae = self.vae
-        upcast = vae.dtype == torch.float16 and vae.config.force_upcast
-        dtype = torch.float32 if upcast else vae.dtype
+        dtype = _vae_work_dtype(vae)
         images = []
         with torch.no_grad(), _vae_dtype(vae, dtype):
             for view in latents:
@@ -335,8 +334,7 @@ class _Denoiser:
     def encode(self, images: list[np.ndarray]) -> torch.Tensor:
         """(V, 4, h, w) float32 latents (the posterior mean) of (H, W, 3) images in [0, 1]."""
         vae = self.vae
-        upcast = vae.dtype == torch.float16 and vae.config.force_upcast
-        dtype = torch.float32 if upcast else vae.dtype
+        dtype = _vae_work_dtype(vae)
         out = []
         with torch.no_grad(), _vae_dtype(vae, dtype):
             for image in images:
@@ -380,6 +378,13 @@ def _attention_biases(unet, latent_renders: list[ViewRender], attention: LocalAt
 def _baked(images: list[np.ndarray], views: _Views, size: int) -> DiffusionTexture:
     albedo, weight = bake(images, views.renders, size)
     return DiffusionTexture(np.clip(albedo, 0.0, 1.0).astype(np.float32), weight, images, views.renders)
+
+
+def _vae_work_dtype(vae) -> torch.dtype:
+    """The dtype the VAE decodes and encodes in: float32 for a half VAE whose config says it
+    overflows in half (``force_upcast``, as SDXL's does), else the VAE's own."""
+    upcast = vae.dtype == torch.float16 and vae.config.force_upcast
+    return torch.float32 if upcast else vae.dtype
 
 
 @contextlib.contextmanager
