@@ -1,4 +1,4 @@
-"""Images: 8-bit sRGB PNG files written with OpenImageIO, atomically, and bilinear lookups at USD ``st``."""
+"""Images: files written with OpenImageIO, atomically (8-bit sRGB PNGs and texture maps), and bilinear lookups at USD ``st``."""
 
 from __future__ import annotations
 
@@ -13,18 +13,28 @@ def write_png(path: Path | str, image: np.ndarray) -> Path:
     """Write an (H, W, 3) uint8 sRGB image as a PNG at ``path``; returns the path."""
     import OpenImageIO as oiio
 
-    pixels = np.ascontiguousarray(image, dtype=np.uint8)
-    path = Path(path)
+    return write_image(Path(path), np.ascontiguousarray(image, dtype=np.uint8), oiio.UINT8, "sRGB", OSError)
+
+
+def write_image(path: Path, pixels: np.ndarray, kind, color_space: str, error: type[OSError]) -> Path:
+    """Write (H, W, C) ``pixels`` as OpenImageIO type ``kind`` tagged ``color_space`` at ``path``,
+    atomically (a failed write leaves no partial file); returns the path.
+
+    The format follows the suffix. A file OpenImageIO cannot create or write raises ``error``:
+    the layer writers' textures raise ``OutputPathError``, :func:`write_png` a plain ``OSError``.
+    """
+    import OpenImageIO as oiio
+
     with atomic_path(path) as tmp:
         out = oiio.ImageOutput.create(str(tmp))
         if out is None:
-            raise OSError(f"OpenImageIO cannot write {str(path)!r}: {oiio.geterror()}")
-        spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], 3, oiio.UINT8)
-        spec.attribute("oiio:ColorSpace", "sRGB")
-        ok = out.open(str(tmp), spec) and out.write_image(pixels)
+            raise error(f"OpenImageIO cannot write {str(path)!r}: {oiio.geterror()}")
+        spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], kind)
+        spec.attribute("oiio:ColorSpace", color_space)
+        ok = out.open(str(tmp), spec) and out.write_image(np.ascontiguousarray(pixels))
         out.close()
         if not ok:
-            raise OSError(f"OpenImageIO could not write {str(path)!r}: {out.geterror()}")
+            raise error(f"OpenImageIO could not write {str(path)!r}: {out.geterror()}")
     return path
 
 

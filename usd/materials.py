@@ -21,7 +21,7 @@ from pxr import Sdf, Usd, UsdShade
 
 from tailor_warp.atomic import atomic_path
 from tailor_warp.errors import InvalidParameterError, OutputPathError
-from tailor_warp.images import write_png
+from tailor_warp.images import write_image, write_png
 
 MAP_NAMES = ("albedo", "normal", "roughness")
 TEXTURE_FORMATS = ("png", "exr")
@@ -54,17 +54,8 @@ def write_map(path: Path | str, image: np.ndarray, color_space: str) -> Path:
     pixels = np.clip(pixels, 0.0, 1.0)
     kind = oiio.UINT8 if suffix == "png" else oiio.HALF
     data = np.round(pixels * 255.0).astype(np.uint8) if suffix == "png" else pixels
-    with atomic_path(path) as tmp:
-        out = oiio.ImageOutput.create(str(tmp))
-        if out is None:
-            raise OutputPathError(f"OpenImageIO cannot write {str(path)!r}: {oiio.geterror()}")
-        spec = oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], kind)
-        spec.attribute("oiio:ColorSpace", color_space if suffix == "png" or color_space == "Raw" else "lin_srgb")
-        ok = out.open(str(tmp), spec) and out.write_image(np.ascontiguousarray(data))
-        out.close()
-        if not ok:
-            raise OutputPathError(f"OpenImageIO could not write {str(path)!r}: {out.geterror()}")
-    return path
+    tag = color_space if suffix == "png" or color_space == "Raw" else "lin_srgb"
+    return write_image(path, data, kind, tag, OutputPathError)
 
 
 def make_tx(path: Path | str) -> Path | None:
