@@ -41,7 +41,15 @@ from tailor_warp.spec import BodySpec
 from tailor_warp.types import Body, Skeleton
 from tailor_warp.usd.materials import bind_material, define_preview_material
 from tailor_warp.usd.physics import author_collider
-from tailor_warp.usd.skinned import SKELETON_PATH, author_skin, define_skinned_mesh, extent, read_skin, skinned_layer_stage
+from tailor_warp.usd.skinned import (
+    SKELETON_PATH,
+    author_skin,
+    define_skinned_mesh,
+    extent,
+    read_skin,
+    read_st,
+    skinned_layer_stage,
+)
 from tailor_warp.usd.stage import AVATAR_PATH, open_stage, save_stage, tailor_attribute
 
 REST_ANIMATION_PATH = f"{SKELETON_PATH}/RestPose"
@@ -197,14 +205,14 @@ def read_body(avatar_usda_path: Path | str) -> Body:
 
     mesh = UsdGeom.Mesh(mesh_prim)
     faces = np.array(mesh.GetFaceVertexIndicesAttr().Get(), dtype=np.int32).reshape(-1, 3)
-    st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
+    uv, uv_faces = read_st(mesh)
     skin_joints, skin_weights = read_skin(mesh_prim)
     landmark_points = np.array(get("landmarkPoints"), dtype=np.float64)
     return Body(
         vertices=np.array(mesh.GetPointsAttr().Get(Usd.TimeCode.Default()), dtype=np.float64),
         faces=faces,
-        uv=np.array(st.Get(), dtype=np.float32),
-        uv_faces=np.array(st.GetIndices(), dtype=np.int32).reshape(-1, 3),
+        uv=uv,
+        uv_faces=uv_faces,
         skeleton=skeleton,
         skin_joints=skin_joints,
         skin_weights=skin_weights,

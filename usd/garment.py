@@ -39,7 +39,7 @@ from tailor_warp.types import Garment
 from tailor_warp.usd.materials import bind_material, define_preview_material, existing_maps, write_albedo_png
 from tailor_warp.usd.pattern import author_pattern, read_pattern
 from tailor_warp.usd.physics import author_fabric
-from tailor_warp.usd.skinned import author_shape, define_skinned_mesh, read_skin, skinned_layer_stage
+from tailor_warp.usd.skinned import author_shape, define_skinned_mesh, read_skin, read_st, skinned_layer_stage
 from tailor_warp.usd.stage import (
     AVATAR_PATH,
     add_payload,
@@ -204,7 +204,7 @@ def _read_garment(stage: Usd.Stage, prim: Usd.Prim, source) -> Garment:
     counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get())
     if (counts != 3).any():
         raise InputFileError(f"USD file {str(source)!r}: {prim.GetPath()} is not a triangle mesh")
-    st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
+    uv, uv_faces = read_st(mesh)
     skin_joints, skin_weights = read_skin(prim)
     panels = list(get("panels"))
     subsets = UsdGeom.Subset.GetGeomSubsets(mesh, UsdGeom.Tokens.face, PANEL_FAMILY)
@@ -229,8 +229,8 @@ def _read_garment(stage: Usd.Stage, prim: Usd.Prim, source) -> Garment:
         category=str(get("category")),
         vertices=vertices,
         faces=np.asarray(mesh.GetFaceVertexIndicesAttr().Get(), dtype=np.int32).reshape(-1, 3),
-        uv=np.asarray(st.Get(), dtype=np.float32),
-        uv_faces=np.asarray(st.GetIndices(), dtype=np.int32).reshape(-1, 3),
+        uv=uv,
+        uv_faces=uv_faces,
         panels=panels,
         panel_of_face=panel_of_face,
         boundaries=boundaries,

@@ -88,6 +88,13 @@ def author_skin(prim: Usd.Prim, skin_joints: np.ndarray, skin_weights: np.ndarra
     binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1.0))
 
 
+def read_st(mesh: UsdGeom.Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The face-varying ``st`` that :func:`define_skinned_mesh` authors, read back as (T, 2) float32
+    texture coordinates and (F, 3) int32 indices into them (``uv`` and ``uv_faces``)."""
+    st = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
+    return np.array(st.Get(), dtype=np.float32), np.array(st.GetIndices(), dtype=np.int32).reshape(-1, 3)
+
+
 def read_skin(prim: Usd.Prim) -> tuple[np.ndarray, np.ndarray]:
     """The (V, K) joint indices and weights authored on ``prim``."""
     binding = UsdSkel.BindingAPI(prim)
@@ -97,4 +104,4 @@ def read_skin(prim: Usd.Prim) -> tuple[np.ndarray, np.ndarray]:
             np.asarray(weights_pv.Get(), dtype=np.float32).reshape(-1, k))
 
 
-__all__ = ["SKELETON_PATH", "author_shape", "author_skin", "bind_skeleton", "define_skinned_mesh", "extent", "read_skin", "skinned_layer_stage", "vertex_normals"]
+__all__ = ["SKELETON_PATH", "author_shape", "author_skin", "bind_skeleton", "define_skinned_mesh", "extent", "read_skin", "read_st", "skinned_layer_stage", "vertex_normals"]
