@@ -32,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--texture-model", metavar="DIR", help="local SDXL + depth ControlNet folder for --texture-backend diffusers")
     parser.add_argument("--usda", action="store_true",
                         help="write every layer as text (.usda) instead of crate (.usdc); later commands keep the format")
+    parser.add_argument("--outfit", metavar="NAME",
+                        help="add the prompt's garments as outfit NAME of the avatar in --out, fitted to its body "
+                             "(the root's 'outfit' variant set; a new folder gets a first outfit called NAME)")
     parser.add_argument("--json", action="store_true", help="print report.json's summary as JSON")
 
 
@@ -48,7 +51,13 @@ def run(args: argparse.Namespace) -> int:
         settle=not args.no_settle, hair_density=args.hair_density, texture_backend=args.texture_backend,
         texture_model=args.texture_model, layer_format="usda" if args.usda else "usdc",
     )
-    summary = generate(args.prompt, args.out, seed=args.seed, settings=settings)
+    if args.outfit is not None:
+        from tailor_warp.outfit import generate_outfit
+
+        summary = generate_outfit(args.prompt, args.out, args.outfit, seed=args.seed, settings=settings)
+    else:
+        summary = generate(args.prompt, args.out, seed=args.seed, settings=settings)
     if args.json:
-        print(json.dumps({k: summary[k] for k in ("prompt", "seed", "ready", "fit_failures", "avatar", "seconds", "cached")}))
+        keys = ("prompt", "seed", "ready", "fit_failures", "avatar", "outfit", "seconds", "cached")
+        print(json.dumps({k: summary[k] for k in keys if k in summary}))
     return 0 if summary["ready"] else 3

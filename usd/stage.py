@@ -156,10 +156,33 @@ def add_payload(root_path: Path | str, prim_path: str, layer_path: str) -> None:
         spec.payloadList.explicitItems = [Sdf.Payload(layer_path, Sdf.Path(prim_path))]
 
 
+def selected_spec(layer: Sdf.Layer, prim_path: str) -> Sdf.PrimSpec | None:
+    """The spec of ``prim_path`` in ``layer``, through the variants the layer selects on the way.
+
+    A prim inside a variant (a garment of one outfit, ``usd.outfit``) has its spec at a variant
+    path such as ``/Avatar/Garments{outfit=winter}hoodie``; the selected variant is the one the
+    composed stage shows.
+    """
+    spec = layer.pseudoRoot
+    for name in prim_path.strip("/").split("/"):
+        child = spec.nameChildren.get(name)
+        if child is None:
+            for set_name, selection in spec.variantSelections.items():
+                variant_set = spec.variantSets.get(set_name)
+                variant = variant_set.variants.get(selection) if variant_set is not None else None
+                child = variant.primSpec.nameChildren.get(name) if variant is not None else None
+                if child is not None:
+                    break
+        if child is None:
+            return None
+        spec = child
+    return spec
+
+
 def payload_layer(root_path: Path | str, prim_path: str) -> Path | None:
-    """The file the root's payload at ``prim_path`` reads, or None when the root has none there."""
+    """The file the root's payload at ``prim_path`` reads (in the selected variants), or None when the root has none there."""
     layer = Sdf.Layer.FindOrOpen(str(root_path))
-    spec = layer.GetPrimAtPath(prim_path) if layer is not None else None
+    spec = selected_spec(layer, prim_path) if layer is not None else None
     if spec is None:
         return None
     items = [p for p in spec.payloadList.GetAddedOrExplicitItems() if p.assetPath]
@@ -167,7 +190,8 @@ def payload_layer(root_path: Path | str, prim_path: str) -> Path | None:
 
 
 def listed_layers(root_path: Path | str) -> list[Path]:
-    """Every layer file the root names: its sublayers, then each prim's payloads (the garments, the hair).
+    """Every layer file the root names: its sublayers, then each prim's payloads (the garments of
+    every outfit, the hair).
 
     Readers find layers through this (or through the composed stage), never by a hard-coded file name.
     """
@@ -177,6 +201,9 @@ def listed_layers(root_path: Path | str) -> list[Path]:
 
     def visit(spec: Sdf.PrimSpec) -> None:
         found.extend(root_path.parent / p.assetPath for p in spec.payloadList.GetAddedOrExplicitItems() if p.assetPath)
+        for variant_set in spec.variantSets.values():
+            for variant in variant_set.variants.values():
+                visit(variant.primSpec)
         for child in spec.nameChildren:
             visit(child)
 
