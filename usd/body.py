@@ -28,6 +28,7 @@ matrix is transposed at this boundary.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from pathlib import Path
 
@@ -50,7 +51,7 @@ from tailor_warp.usd.skinned import (
     read_st,
     skinned_layer_stage,
 )
-from tailor_warp.usd.stage import AVATAR_PATH, open_stage, save_stage, tailor_attribute
+from tailor_warp.usd.stage import AVATAR_PATH, open_stage, save_stage, set_tailor_attribute, tailor_attribute
 
 REST_ANIMATION_PATH = f"{SKELETON_PATH}/RestPose"
 BODY_PATH = f"{AVATAR_PATH}/Body"
@@ -161,9 +162,7 @@ def define_pose_animation(stage: Usd.Stage, path: Sdf.Path | str, skeleton: Skel
 
 
 def _author_body_data(prim: Usd.Prim, body: Body) -> None:
-    def attr(name: str, type_name, value) -> None:
-        prim.CreateAttribute(f"tailor:{name}", type_name, custom=True).Set(value)
-
+    attr = functools.partial(set_tailor_attribute, prim)
     names = list(body.landmarks)
     attr("landmarkNames", Sdf.ValueTypeNames.TokenArray, names)
     attr("landmarkPoints", Sdf.ValueTypeNames.Point3dArray, Vt.Vec3dArray.FromNumpy(np.array([body.landmarks[n] for n in names])))

@@ -26,6 +26,7 @@ alone it composes its skeleton and validates with no dangling target.
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from pathlib import Path
@@ -46,6 +47,7 @@ from tailor_warp.usd.stage import (
     export_with_sublayers,
     layer_file,
     open_stage,
+    set_tailor_attribute,
     sublayer_named,
     tailor_attribute,
     update_extents_hint,
@@ -121,9 +123,7 @@ def _define_panels(mesh: UsdGeom.Mesh, garment: Garment) -> None:
 
 
 def _author_garment_data(prim: Usd.Prim, garment: Garment) -> None:
-    def attr(name: str, type_name, value) -> None:
-        prim.CreateAttribute(f"tailor:{name}", type_name, custom=True).Set(value)
-
+    attr = functools.partial(set_tailor_attribute, prim)
     attr("name", Sdf.ValueTypeNames.String, garment.name)
     attr("template", Sdf.ValueTypeNames.String, garment.template)
     attr("category", Sdf.ValueTypeNames.Token, garment.category)

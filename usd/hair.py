@@ -20,6 +20,7 @@ opened alone it composes its skeleton and validates.
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -37,6 +38,7 @@ from tailor_warp.usd.stage import (
     export_with_sublayers,
     layer_file,
     open_stage,
+    set_tailor_attribute,
     sublayer_named,
     tailor_attribute,
     update_extents_hint,
@@ -57,9 +59,7 @@ def hair_stage(hair: Hair, body: Body) -> Usd.Stage:
 
 
 def _author_spec(prim: Usd.Prim, hair: Hair) -> None:
-    def attr(name: str, type_name, value) -> None:
-        prim.CreateAttribute(f"tailor:{name}", type_name, custom=True).Set(value)
-
+    attr = functools.partial(set_tailor_attribute, prim)
     attr("style", Sdf.ValueTypeNames.Token, hair.spec.style)
     attr("grownStyle", Sdf.ValueTypeNames.Token, hair.style)
     attr("length", Sdf.ValueTypeNames.Token, hair.spec.length)

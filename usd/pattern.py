@@ -20,6 +20,7 @@ from pxr import Sdf, Usd, UsdGeom, Vt
 
 from tailor_warp.sewing import garment_seams, panel_outlines
 from tailor_warp.types import Garment
+from tailor_warp.usd.stage import set_tailor_attribute
 
 PATTERN_PRIMVAR = "tailor:pattern"
 
@@ -40,7 +41,7 @@ def author_pattern(prim: Usd.Prim, garment: Garment) -> None:
 
     def ints(name: str, values) -> None:
         array = np.asarray(values, dtype=np.int32).reshape(-1)
-        prim.CreateAttribute(f"tailor:{name}", Sdf.ValueTypeNames.IntArray, custom=True).Set(Vt.IntArray.FromNumpy(array))
+        set_tailor_attribute(prim, name, Sdf.ValueTypeNames.IntArray, Vt.IntArray.FromNumpy(array))
 
     ints("patternOutlineSizes", sizes)
     ints("patternOutlinePanels", panels)

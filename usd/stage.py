@@ -212,6 +212,11 @@ def listed_layers(root_path: Path | str) -> list[Path]:
     return [Path(os.path.normpath(p)) for p in found]
 
 
+def set_tailor_attribute(prim: Usd.Prim, name: str, type_name: Sdf.ValueTypeName, value) -> None:
+    """Author ``tailor:<name>`` on ``prim``: our own data, a custom attribute in the ``tailor`` namespace."""
+    prim.CreateAttribute(f"tailor:{name}", type_name, custom=True).Set(value)
+
+
 def tailor_attribute(prim: Usd.Prim, name: str, source: Path | str, remedy: str):
     """The value of ``prim``'s ``tailor:<name>`` attribute; an error naming ``remedy`` when absent."""
     attribute = prim.GetAttribute(f"tailor:{name}")
