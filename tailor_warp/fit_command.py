@@ -100,11 +100,12 @@ def write_failed_garment(avatar: str, garment) -> Path:
     (a failed refit never replaces a garment that passed)."""
     from tailor_warp.atomic import ensure_writable_dir
     from tailor_warp.usd.garment import BODY_STEM, GARMENT_DIR, garment_id, garment_stage
+    from tailor_warp.usd.materials import albedo_file
     from tailor_warp.usd.stage import export_with_sublayers, layer_file, sublayer_named
 
     ident = garment_id(garment.name)
     folder = ensure_writable_dir(Path(avatar).parent / GARMENT_DIR)
-    return export_with_sublayers(garment_stage(garment, f"./textures/{ident}_albedo.png"),
+    return export_with_sublayers(garment_stage(garment, f"./textures/{albedo_file(ident)}"),
                                  folder / layer_file(avatar, f"{ident}.failed"),
                                  [f"../{name}" for name in sublayer_named(avatar, BODY_STEM)])
 

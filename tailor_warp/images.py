@@ -16,12 +16,14 @@ def write_png(path: Path | str, image: np.ndarray) -> Path:
     return write_image(Path(path), np.ascontiguousarray(image, dtype=np.uint8), oiio.UINT8, "sRGB", OSError)
 
 
-def write_image(path: Path, pixels: np.ndarray, kind, color_space: str, error: type[OSError]) -> Path:
+def write_image(path: Path, pixels: np.ndarray, kind, color_space: str, error: type[OSError],
+                compression: str | None = None) -> Path:
     """Write (H, W, C) ``pixels`` as OpenImageIO type ``kind`` tagged ``color_space`` at ``path``,
     atomically (a failed write leaves no partial file); returns the path.
 
-    The format follows the suffix. A file OpenImageIO cannot create or write raises ``error``:
-    the layer writers' textures raise ``OutputPathError``, :func:`write_png` a plain ``OSError``.
+    The format follows the suffix; ``compression`` is OpenImageIO's ``Compression`` attribute
+    (``"jpeg:90"``). A file OpenImageIO cannot create or write raises ``error``: the layer
+    writers' textures raise ``OutputPathError``, :func:`write_png` a plain ``OSError``.
     """
     import OpenImageIO as oiio
 
@@ -31,6 +33,8 @@ def write_image(path: Path, pixels: np.ndarray, kind, color_space: str, error: t
             raise error(f"OpenImageIO cannot write {str(path)!r}: {oiio.geterror()}")
         spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], kind)
         spec.attribute("oiio:ColorSpace", color_space)
+        if compression is not None:
+            spec.attribute("Compression", compression)
         ok = out.open(str(tmp), spec) and out.write_image(np.ascontiguousarray(pixels))
         out.close()
         if not ok:

@@ -19,7 +19,7 @@ def test_body_command_writes_the_avatar(tmp_path, capsys):
     code, _ = _run(capsys, "--param", "gender=0.2", "--param", "weight=0.6", "--age", "35", "--height-cm", "172", "-o", str(out))
     assert code == 0
     assert sorted(p.relative_to(out.parent).as_posix() for p in out.parent.rglob("*") if p.is_file()) == [
-        "avatar.usda", "body.usdc", "textures/body_albedo.png",
+        "avatar.usda", "body.usdc", "textures/body_albedo.jpg",
     ]
     assert validation_errors(out) == []
     from tailor_warp.body import read_body

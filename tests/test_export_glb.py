@@ -25,16 +25,15 @@ def avatar(tmp_path_factory):
 
     from tailor_warp.body import build_body, write_avatar
     from tailor_warp.garments import build_garment
-    from tailor_warp.images import write_png
     from tailor_warp.usd.garment import write_garment_layer
+    from tailor_warp.usd.materials import write_albedo
     from tailor_warp.usd.stage import add_sublayer, new_layer_stage, save_stage
 
     body = build_body()
     folder = tmp_path_factory.mktemp("avatar")
     path = write_avatar(folder, body)
-    painted = np.random.default_rng(0).integers(0, 256, size=(8, 16, 3), dtype=np.uint8)
     (folder / "garments" / "textures").mkdir(parents=True)
-    write_png(folder / "garments" / "textures" / "tshirt_albedo.png", painted)
+    write_albedo(folder / "garments" / "textures" / "tshirt_albedo.jpg", np.random.default_rng(0).random((8, 16, 3)))
     write_garment_layer(path, build_garment("tshirt", body, edge_length=0.05), color=(0.9, 0.1, 0.1))
 
     stage = new_layer_stage()
@@ -48,7 +47,7 @@ def avatar(tmp_path_factory):
     save_stage(stage, folder / "hair.usda")
     add_sublayer(path, "./hair.usda")
     assert Sdf.Layer.FindOrOpen(str(path))
-    return path, painted, strands.astype(np.float64)
+    return path, strands.astype(np.float64)
 
 
 def _accessor(gltf, blob: bytes, index: int) -> np.ndarray:
@@ -79,7 +78,7 @@ def _usd_mesh(avatar_usda, prim_path):
 def test_glb_holds_the_usd_meshes_uvs_texture_and_hair(avatar, tmp_path):
     from PIL import Image
 
-    path, painted, strands = avatar
+    path, strands = avatar
     out = tmp_path / "avatar.glb"
     assert main(["export", str(path.parent), "--glb", str(out)]) == 0
     gltf = pygltflib.GLTF2().load(str(out))
@@ -109,8 +108,10 @@ def test_glb_holds_the_usd_meshes_uvs_texture_and_hair(avatar, tmp_path):
         return np.asarray(Image.open(io.BytesIO(blob[view.byteOffset:view.byteOffset + view.byteLength])).convert("RGB"))
 
     assert gltf.materials[primitives["tshirt"].material].doubleSided
-    np.testing.assert_array_equal(albedo("tshirt"), painted)  # the painted map, not the plain colour
-    np.testing.assert_array_equal(albedo("Body"), np.asarray(Image.open(path.parent / "textures" / "body_albedo.png").convert("RGB")))
+    painted = np.asarray(Image.open(path.parent / "garments" / "textures" / "tshirt_albedo.jpg").convert("RGB"))
+    assert painted.std() > 30  # the painted noise, not the plain colour
+    np.testing.assert_array_equal(albedo("tshirt"), painted)
+    np.testing.assert_array_equal(albedo("Body"), np.asarray(Image.open(path.parent / "textures" / "body_albedo.jpg").convert("RGB")))
 
     hair = primitives["Hair_bob"]
     assert hair.mode == 1  # LINES: one segment per pair of neighbouring control points

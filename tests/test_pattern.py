@@ -99,15 +99,15 @@ def test_pattern_is_stored_in_the_garment_layer_and_read_back(tmp_path):
     from pxr import Usd, UsdGeom
 
     from tailor_warp.usd.garment import FITTED, garment_stage, shape_in_variant
-    from tailor_warp.usd.materials import write_albedo_png
+    from tailor_warp.usd.materials import write_albedo
     from tailor_warp.usd.pattern import PATTERN_PRIMVAR, read_pattern
     from tailor_warp.usd.stage import save_stage, validation_errors
 
     (tmp_path / "textures").mkdir()
-    write_albedo_png(tmp_path / "textures" / "tube_albedo.png", np.full((4, 4, 3), 0.5, np.float32))
+    write_albedo(tmp_path / "textures" / "tube_albedo.jpg", np.full((4, 4, 3), 0.5, np.float32))
     g = tube()
     g.fitted_vertices = g.vertices + [0.0, 0.01, 0.0]
-    path = save_stage(garment_stage(g, "./textures/tube_albedo.png"), tmp_path / "tube.usda")
+    path = save_stage(garment_stage(g, "./textures/tube_albedo.jpg"), tmp_path / "tube.usda")
     assert validation_errors(path) == []
     stage = Usd.Stage.Open(str(path))
     prim = stage.GetPrimAtPath("/Avatar/Garments/tube")
@@ -166,7 +166,7 @@ def test_cli_exports_and_rejects_bad_input(tmp_path, capsys):
     from tailor_warp.usd.garment import garment_stage
     from tailor_warp.usd.stage import save_stage
 
-    layer = save_stage(garment_stage(tube(), "./textures/tube_albedo.png"), tmp_path / "tube.usda")
+    layer = save_stage(garment_stage(tube(), "./textures/tube_albedo.jpg"), tmp_path / "tube.usda")
     assert main(["pattern", "export", str(layer), "--garment", "tube", "-o", str(tmp_path / "out" / "tube.svg")]) == 0
     ET.parse(tmp_path / "out" / "tube.svg")
     assert json.loads((tmp_path / "out" / "tube.json").read_text())["properties"]["name"] == "tube"

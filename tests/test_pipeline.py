@@ -49,8 +49,8 @@ def first(tmp_path_factory, cache_dir):
 def test_layout_follows_the_design(first):
     out, summary = first
     for rel in ("avatar.usda", "body.usdc", "drape.usdc", "hair.usdc", "garments/tshirt.usdc", "garments/trousers.usdc",
-                "garments/textures/tshirt_albedo.png", "garments/textures/trousers_normal.png",
-                "textures/body_albedo.png", "report.json"):
+                "garments/textures/tshirt_albedo.jpg", "garments/textures/trousers_normal.png",
+                "textures/body_albedo.jpg", "report.json"):
         assert (out / rel).is_file(), rel
     assert summary["avatar"] == str(out / "avatar.usda")
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")], "scratch folders left behind"

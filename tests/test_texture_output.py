@@ -22,11 +22,12 @@ def _maps(size: int = 16) -> dict[str, np.ndarray]:
 
 def test_exr_maps_keep_their_values_and_are_the_ones_wired(tmp_path):
     paths = write_textures(tmp_path, "shirt", _maps(), "exr")
-    assert sorted(p.name for p in paths) == ["shirt_albedo.png", "shirt_normal.exr", "shirt_roughness.exr"]
+    assert sorted(p.name for p in paths) == ["shirt_albedo.jpg", "shirt_normal.exr", "shirt_roughness.exr"]
     rough = np.asarray(oiio.ImageBuf(str(tmp_path / "shirt_roughness.exr")).get_pixels(oiio.FLOAT))
     np.testing.assert_allclose(rough, 0.3, atol=1e-3)  # half floats, not 8-bit steps
-    albedo = np.asarray(oiio.ImageBuf(str(tmp_path / "shirt_albedo.png")).get_pixels(oiio.FLOAT))
-    np.testing.assert_allclose(albedo, _maps()["albedo"], atol=0.5 / 255 + 1e-6)
+    albedo = np.asarray(oiio.ImageBuf(str(tmp_path / "shirt_albedo.jpg")).get_pixels(oiio.FLOAT))
+    error = np.abs(albedo - _maps()["albedo"])  # JPEG: lossy, but not by more than a few 8-bit steps on a smooth ramp
+    assert error.mean() < 2 / 255 and error.max() < 12 / 255, (error.mean() * 255, error.max() * 255)
     write_textures(tmp_path, "shirt", _maps(), "png")  # both formats present: EXR is preferred
     assert existing_maps(tmp_path, "shirt") == {"normal_rel_path": "./textures/shirt_normal.exr",
                                                 "roughness_rel_path": "./textures/shirt_roughness.exr"}

@@ -229,8 +229,8 @@ def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
     write_garment_layer(avatar, garment)
     assert main(["texture", str(tmp_path), "--pattern", "solid", "--colors", "red", "--size", "256"]) == 0
     textures = tmp_path / "garments" / "textures"
-    for name in ("albedo", "normal", "roughness"):
-        assert (textures / f"tshirt_{name}.png").is_file(), name
+    for name in ("albedo.jpg", "normal.png", "roughness.png"):
+        assert (textures / f"tshirt_{name}").is_file(), name
     assert validation_errors(avatar) == []
     stage = Usd.Stage.Open(str(avatar))
     surface = UsdShade.Shader(stage.GetPrimAtPath(f"{material_path('tshirt')}/Surface"))
@@ -247,7 +247,7 @@ def test_texture_command_writes_wired_maps_and_a_valid_avatar(outfit, tmp_path):
     assert source("diffuseColor").GetInput("sourceColorSpace").Get() == "sRGB"
     prim = stage.GetPrimAtPath("/Avatar/Garments/tshirt")
     assert prim.GetAttribute("tailor:physics:arealDensity").Get() == pytest.approx(0.14)  # the cotton preset's
-    albedo = np.asarray(oiio.ImageBuf(str(textures / "tshirt_albedo.png")).get_pixels(oiio.FLOAT))
+    albedo = np.asarray(oiio.ImageBuf(str(textures / "tshirt_albedo.jpg")).get_pixels(oiio.FLOAT))
     assert albedo.shape == (256, 256, 3)  # --size
     red = np.array([0.85, 0.1, 0.1])
     assert (np.abs(albedo - red).max(axis=2) < 0.03).mean() > 0.9  # the colour asked for (a 2 % mottle on it)

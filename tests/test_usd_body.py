@@ -56,14 +56,14 @@ def test_avatar_layout_and_metadata(avatars):
     assert material and material.GetSurfaceOutput().HasConnectedSource()
     texture = stage.GetPrimAtPath(material.GetPath().AppendChild("Albedo"))
     file_path = texture.GetAttribute("inputs:file").Get().resolvedPath
-    assert file_path and (path.parent / "textures" / "body_albedo.png").samefile(file_path)
+    assert file_path and (path.parent / "textures" / "body_albedo.jpg").samefile(file_path)
 
 
 def test_texture_tone_follows_the_phenotype_blend(avatars):
     import OpenImageIO as oiio
 
     def mean_rgb(name):
-        image = oiio.ImageBuf(str(avatars[name][1].parent / "textures" / "body_albedo.png"))
+        image = oiio.ImageBuf(str(avatars[name][1].parent / "textures" / "body_albedo.jpg"))
         return np.asarray(image.get_pixels(oiio.FLOAT)).reshape(-1, 3).mean(axis=0)
 
     darker, lighter = mean_rgb("elderly"), mean_rgb("child")  # mostly african vs the even blend
@@ -77,7 +77,7 @@ def test_texture_paints_the_eyes(avatars):
     from tailor_warp.joints import dominant_in, subtree
 
     body, path = avatars["tall_slim_man"]
-    pixels = oiio.ImageBuf(str(path.parent / "textures" / "body_albedo.png")).get_pixels(oiio.FLOAT)
+    pixels = oiio.ImageBuf(str(path.parent / "textures" / "body_albedo.jpg")).get_pixels(oiio.FLOAT)
     size = pixels.shape[0]
     for joint in ("eye_L", "eye_R"):
         eye = np.flatnonzero(dominant_in(body.skin_joints, subtree(body.skeleton, joint)))

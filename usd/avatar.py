@@ -23,7 +23,7 @@ from tailor_warp.errors import OutputPathError
 from tailor_warp.types import Body
 from tailor_warp.usd.body import write_body_layer
 from tailor_warp.usd.garment import BODY_STEM, GARMENTS_PATH
-from tailor_warp.usd.materials import write_albedo_png
+from tailor_warp.usd.materials import albedo_file, write_albedo
 from tailor_warp.usd.stage import (
     AVATAR_PATH,
     LAYER_FORMAT_KEY,
@@ -35,7 +35,7 @@ from tailor_warp.usd.stage import (
 )
 
 AVATAR_FILE = "avatar.usda"
-BODY_ALBEDO = "textures/body_albedo.png"
+BODY_ALBEDO = f"textures/{albedo_file('body')}"
 
 
 def avatar_file(out: Path | str) -> Path:
@@ -80,7 +80,7 @@ def write_avatar(out: Path | str, body: Body, skin_albedo: np.ndarray, layer_for
     avatar = avatar_file(out)
     folder = ensure_writable_dir(avatar.parent)
     ensure_writable_dir(folder / Path(BODY_ALBEDO).parent)
-    write_albedo_png(folder / BODY_ALBEDO, skin_albedo)
+    write_albedo(folder / BODY_ALBEDO, skin_albedo)
     body_file = f"{BODY_STEM}.{check_layer_format(layer_format)}"
     write_body_layer(folder / body_file, body, f"./{BODY_ALBEDO}")
     write_avatar_root(avatar, [body_file], layer_format)

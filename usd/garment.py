@@ -37,7 +37,7 @@ from pxr import Sdf, Usd, UsdGeom, Vt
 from tailor_warp.atomic import ensure_writable_dir
 from tailor_warp.errors import InputFileError
 from tailor_warp.types import Garment
-from tailor_warp.usd.materials import bind_material, define_preview_material, existing_maps, write_albedo_png
+from tailor_warp.usd.materials import albedo_file, bind_material, define_preview_material, existing_maps, write_albedo
 from tailor_warp.usd.pattern import author_pattern, read_pattern
 from tailor_warp.usd.physics import author_fabric
 from tailor_warp.usd.skinned import author_shape, define_skinned_mesh, read_skin, read_st, skinned_layer_stage
@@ -157,11 +157,11 @@ def write_garment_layer(avatar_usda: Path | str, garment: Garment, color: tuple[
         raise InputFileError(f"avatar {str(avatar)!r} does not exist: expected an avatar.usda written by 'tailor body'")
     ident = garment_id(garment.name)
     folder = ensure_writable_dir(avatar.parent / GARMENT_DIR)
-    texture_rel = f"textures/{ident}_albedo.png"
+    texture_rel = f"textures/{albedo_file(ident)}"
     ensure_writable_dir(folder / "textures")
     texture = folder / texture_rel
     if not texture.exists():  # the texture stage may already have painted one: keep it
-        write_albedo_png(texture, np.broadcast_to(np.asarray(color, dtype=np.float32), (4, 4, 3)))
+        write_albedo(texture, np.broadcast_to(np.asarray(color, dtype=np.float32), (4, 4, 3)))
     maps = existing_maps(folder / "textures", ident)  # normal and roughness maps the texture stage wrote
     layer_name = layer_file(avatar, ident)
     layer = export_with_sublayers(garment_stage(garment, f"./{texture_rel}", fabric, maps), folder / layer_name,

@@ -5,9 +5,12 @@ The wiring is the canonical one of USD's simpleShading tutorial: the material's
 ``UsdUVTexture``, whose ``rgb`` feeds the surface's ``diffuseColor``. Albedo textures are sRGB.
 A normal map is raw data encoded as ``0.5 + n / 2`` (tangent space, +Z out of the surface), so
 its ``UsdUVTexture`` reads it with ``scale = (2, 2, 2, 1)`` and ``bias = (-1, -1, -1, 0)`` into the
-surface's ``normal``; a roughness map is raw and its ``r`` feeds ``roughness``. Files are PNG
-(8-bit) or OpenEXR (half float) written with OpenImageIO (atomically); :func:`make_tx` converts
-one to a tiled, mip-mapped ``.tx`` with OpenImageIO's ``maketx`` where that tool is installed.
+surface's ``normal``; a roughness map is raw and its ``r`` feeds ``roughness``. Albedo files are
+JPEG (quality :data:`ALBEDO_QUALITY`): colour survives lossy compression unseen, and a 4K procedural
+fabric is 4 MB instead of 16 MB as PNG; the data maps are PNG (8-bit) or OpenEXR (half float),
+lossless, since a normal or roughness error is a shading error. All are written with OpenImageIO
+(atomically); :func:`make_tx` converts a map to a tiled, mip-mapped ``.tx`` with OpenImageIO's
+``maketx`` where that tool is installed.
 """
 
 from __future__ import annotations
@@ -21,18 +24,27 @@ from pxr import Sdf, Usd, UsdShade
 
 from tailor_warp.atomic import atomic_path
 from tailor_warp.errors import InvalidParameterError, OutputPathError
-from tailor_warp.images import write_image, write_png
+from tailor_warp.images import write_image
 
 MAP_NAMES = ("albedo", "normal", "roughness")
-TEXTURE_FORMATS = ("png", "exr")
+TEXTURE_FORMATS = ("png", "exr")  # of the data maps (normal, roughness)
+ALBEDO_QUALITY = 90
 
 
-def write_albedo_png(path: Path | str, rgb_image: np.ndarray) -> Path:
-    """Write an (H, W, 3) sRGB image with values in [0, 1] as an 8-bit PNG at ``path``, atomically."""
+def albedo_file(stem: str) -> str:
+    """The albedo texture's file name for ``stem`` (a garment id, or ``body``)."""
+    return f"{stem}_albedo.jpg"
+
+
+def write_albedo(path: Path | str, rgb_image: np.ndarray) -> Path:
+    """Write an (H, W, 3) sRGB image with values in [0, 1] as an 8-bit JPEG at ``path``, atomically."""
+    import OpenImageIO as oiio
+
     image = np.asarray(rgb_image, dtype=np.float32)
     if image.ndim != 3 or image.shape[2] != 3 or not np.isfinite(image).all():
         raise InvalidParameterError(f"albedo image has shape {image.shape}: expected finite (H, W, 3) RGB values")
-    return write_png(path, np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8))
+    pixels = np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
+    return write_image(Path(path), pixels, oiio.UINT8, "sRGB", OutputPathError, compression=f"jpeg:{ALBEDO_QUALITY}")
 
 
 def write_map(path: Path | str, image: np.ndarray, color_space: str) -> Path:
@@ -98,7 +110,7 @@ def define_preview_material(
     """A UsdPreviewSurface material at ``path`` whose diffuse colour is the texture ``albedo_rel_path``.
 
     ``albedo_rel_path`` is relative to the layer being authored (for example
-    ``./textures/body_albedo.png``); meshes read it through their ``st_primvar`` texture coordinates.
+    ``./textures/body_albedo.jpg``); meshes read it through their ``st_primvar`` texture coordinates.
     ``normal_rel_path`` and ``roughness_rel_path`` wire those maps too (``roughness_rel_path``
     replaces the constant ``roughness``).
     """

@@ -96,7 +96,7 @@ def _ribbed_edges(fabric: Fabric, garment: Garment, design: FabricDesign, space:
 
 
 BACKENDS: tuple[str, ...] = ("procedural", "diffusers")
-MAP_COLOR_SPACES = {"albedo": "sRGB", "normal": "Raw", "roughness": "Raw"}
+DATA_MAP_COLOR_SPACES = {"normal": "Raw", "roughness": "Raw"}  # the albedo is sRGB colour, written on its own
 
 
 @dataclass
@@ -113,7 +113,7 @@ class TexturedGarment:
 
     def maps(self) -> dict[str, np.ndarray]:
         """The maps as float arrays in [0, 1], by name."""
-        return {name: getattr(self, name).astype(np.float32) / 255.0 for name in MAP_COLOR_SPACES}
+        return {name: getattr(self, name).astype(np.float32) / 255.0 for name in ("albedo", *DATA_MAP_COLOR_SPACES)}
 
 
 def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backend: str = "procedural",
@@ -167,25 +167,23 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
 
 def write_textures(textures_dir: Path | str, stem: str, maps: dict[str, np.ndarray], file_format: str = "png",
                    tx: bool = False) -> list[Path]:
-    """Write ``<stem>_albedo.png`` and ``<stem>_normal|roughness.<format>`` (``.tx`` beside them with ``tx``).
+    """Write ``<stem>_albedo.jpg`` and ``<stem>_normal|roughness.<format>`` (``.tx`` beside them with ``tx``).
 
-    The albedo is always the PNG the garment layer names; ``file_format`` (png, exr) applies to the
-    data maps, where EXR keeps them in half floats.
+    The albedo is always the JPEG the garment layer names (``usd.materials.albedo_file``);
+    ``file_format`` (png, exr) applies to the data maps, where EXR keeps them in half floats.
     """
-    from tailor_warp.usd.materials import TEXTURE_FORMATS, make_tx, write_map
+    from tailor_warp.usd.materials import TEXTURE_FORMATS, albedo_file, make_tx, write_albedo, write_map
 
     if file_format not in TEXTURE_FORMATS:
         raise InvalidParameterError(f"texture format {file_format!r} is unknown: expected one of {', '.join(TEXTURE_FORMATS)}")
     textures_dir = Path(textures_dir)
-    paths = []
-    for name, color_space in MAP_COLOR_SPACES.items():
-        suffix = "png" if name == "albedo" else file_format
-        path = write_map(textures_dir / f"{stem}_{name}.{suffix}", maps[name], color_space)
+    paths = [write_albedo(textures_dir / albedo_file(stem), maps["albedo"])]
+    for name, color_space in DATA_MAP_COLOR_SPACES.items():
+        path = write_map(textures_dir / f"{stem}_{name}.{file_format}", maps[name], color_space)
         paths.append(path)
-        if tx and name != "albedo":
-            converted = make_tx(path)
-            if converted is not None:
-                paths.append(converted)
+        converted = make_tx(path) if tx else None
+        if converted is not None:
+            paths.append(converted)
     return paths
 
 
@@ -226,14 +224,15 @@ def _diffusion_albedo(pipeline, garment: Garment, spec, texture: GarmentTexture,
 
 
 def garment_albedos(textures_dir: Path | str, garments: list[Garment]) -> list[np.ndarray | None]:
-    """Each garment's albedo texture read back from ``<id>_albedo.png`` (None where there is none), for previews."""
+    """Each garment's albedo texture read back from its file (None where there is none), for previews."""
     import OpenImageIO as oiio
 
     from tailor_warp.usd.garment import garment_id
+    from tailor_warp.usd.materials import albedo_file
 
     out = []
     for garment in garments:
-        path = Path(textures_dir) / f"{garment_id(garment.name)}_albedo.png"
+        path = Path(textures_dir) / albedo_file(garment_id(garment.name))
         image = oiio.ImageBuf(str(path)) if path.is_file() else None
         out.append(np.asarray(image.get_pixels(oiio.UINT8))[:, :, :3] if image is not None and not image.has_error else None)
     return out
