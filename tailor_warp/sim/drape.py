@@ -22,6 +22,10 @@ says where it came to rest, which is what a TD wants to know.
 Each cloth rests on its sewing pattern (``Cloth.pattern``): Style3D gets it as ``panel_verts``,
 VBD as its triangles' rest poses, both with flat bending rest, so a garment whose 3D shape is not
 what its pattern sews moves, stretches or folds under gravity.
+
+A drape can also sew (:class:`Sewing`, GarmentCode's way): cloths given as separate flat panels
+around the body have their seams pulled closed at zero gravity first, then held closed while
+gravity ramps up and the garment settles (``tailor_warp.sim.sew``).
 """
 
 from __future__ import annotations
@@ -52,6 +56,25 @@ SOLVERS = ("style3d", "vbd")
 def _scale_velocities(qd: wp.array(dtype=wp.vec3), factor: float):
     i = wp.tid()
     qd[i] = qd[i] * factor
+
+
+@wp.kernel
+def _add_to_groups(q: wp.array(dtype=wp.vec3), group: wp.array(dtype=wp.int32), sums: wp.array(dtype=wp.vec3)):
+    i = wp.tid()
+    g = group[i]
+    if g >= 0:
+        wp.atomic_add(sums, g, q[i])
+
+
+@wp.kernel
+def _pull_to_groups(q: wp.array(dtype=wp.vec3), qd: wp.array(dtype=wp.vec3), group: wp.array(dtype=wp.int32),
+                    sums: wp.array(dtype=wp.vec3), inverse_counts: wp.array(dtype=float), pull: float, inverse_dt: float):
+    i = wp.tid()
+    g = group[i]
+    if g >= 0:
+        move = pull * (sums[g] * inverse_counts[g] - q[i])
+        q[i] = q[i] + move
+        qd[i] = qd[i] + move * inverse_dt  # a position-based move: the velocity carries it, so the solver does not undo it
 
 
 @dataclass(frozen=True)
@@ -163,6 +186,22 @@ class DrapeSettings:
 
     def to_dict(self) -> dict[str, float | int | bool]:
         return asdict(self)
+
+
+@dataclass
+class Sewing:
+    """Seams to sew before gravity: ``groups[i]`` numbers the sewn vertex particle ``i`` is a copy of
+    (-1 where it is on no seam), over the particles of all cloths in order.
+
+    For ``frames`` frames gravity is off and every substep moves each copy ``pull`` of the way to
+    its group's mean, which closes a gap geometrically (``(1 - pull)`` per substep) while the
+    cloth follows elastically and the body collides; after that each group is moved onto its mean
+    every substep (the seam held closed) while the gravity ramp and the settle run as usual.
+    """
+
+    groups: np.ndarray  # (N,) int
+    frames: int = 60
+    pull: float = 0.03
 
 
 @dataclass
@@ -368,6 +407,25 @@ def _solver(model, settings: DrapeSettings):
     )
 
 
+def _seam_closer(sewing: Sewing, dt: float, device: str) -> Callable[[wp.array, wp.array, float, bool], None]:
+    """A function moving every sewn particle ``pull`` of the way to its group's mean, in place; with ``carry`` the
+    velocities carry the move (sewing), without it the move is a pure projection (a seam held closed)."""
+    groups = np.asarray(sewing.groups, dtype=np.int32)
+    count = int(groups.max()) + 1 if (groups >= 0).any() else 0
+    members = np.bincount(groups[groups >= 0], minlength=count).astype(np.float64)
+    group = wp.array(groups, dtype=wp.int32, device=device)
+    inverse = wp.array((1.0 / np.maximum(members, 1.0)).astype(np.float32), dtype=float, device=device)
+    sums = wp.zeros(count, dtype=wp.vec3, device=device)
+
+    def close(q: wp.array, qd: wp.array, pull: float, carry: bool) -> None:
+        sums.zero_()
+        wp.launch(_add_to_groups, len(groups), inputs=[q, group, sums], device=device)
+        wp.launch(_pull_to_groups, len(groups), inputs=[q, qd, group, sums, inverse, float(pull), 1.0 / dt if carry else 0.0],
+                  device=device)
+
+    return close
+
+
 def _can_replay_frames(settings: DrapeSettings, device: str, static_body: bool) -> bool:
     """Whether every frame after the gravity ramp launches the same work (see ``cuda_graph``)."""
     same_detections = not settings.self_contact or settings.substeps % settings.self_contact_interval == 0
@@ -385,6 +443,7 @@ def drape(
     progress: bool = True,
     static_motion: float = DEFAULT_THRESHOLDS.static_motion,
     non_static_percent: float = DEFAULT_THRESHOLDS.non_static_percent,
+    sewing: Sewing | None = None,
 ) -> Drape:
     """Simulate ``cloths`` falling onto the body for at most ``settings.frames`` frames.
 
@@ -392,7 +451,9 @@ def drape(
     than ``static_motion`` [m] in it (the thresholds of the ``static_equilibrium`` check).
 
     ``body_frames(s)``, when given, returns the body's vertices at drape fraction ``s`` in [0, 1]
-    (a kinematic pose sequence); the collider's BVH is moved to them every substep.
+    (a kinematic pose sequence); the collider's BVH is moved to them every substep. ``sewing``
+    sews the cloths' seams first (its frames count in ``settings.frames``; the gravity ramp starts
+    after them).
     """
     import newton
 
@@ -422,6 +483,8 @@ def drape(
     settled, static_run = None, 0
     collision = solver.collision if settings.solver == "style3d" else None
     broad_phase = collision.frame_begin if collision is not None else None
+    sew_frames = sewing.frames if sewing is not None else 0
+    close_seams = _seam_closer(sewing, 1.0 / settings.fps / settings.substeps, device) if sewing is not None else None
 
     def simulate_frame(frame: int) -> None:
         nonlocal state0, state1
@@ -440,14 +503,17 @@ def drape(
             pipeline.collide(state0, contacts)
             solver.step(state0, state1, control, contacts, dt)
             state0, state1 = state1, state0
+            if close_seams is not None:
+                close_seams(state0.particle_q, state0.particle_qd, sewing.pull if frame < sew_frames else 1.0, frame < sew_frames)
             if velocity_scale < 1.0:
                 wp.launch(_scale_velocities, model.particle_count, inputs=[state0.particle_qd, velocity_scale], device=device)
 
-    graph, use_graph = None, _can_replay_frames(settings, device, body_frames is None)
+    graph, use_graph = None, sewing is None and _can_replay_frames(settings, device, body_frames is None)
+    ramp_end = sew_frames + settings.gravity_ramp_frames  # the first frame at full gravity
     with progress_bar("drape frames", settings.frames, enabled=progress) as advance:
         for frame in range(settings.frames):
-            if frame <= settings.gravity_ramp_frames:
-                model.set_gravity(gravity * min(1.0, (frame + 1) / (settings.gravity_ramp_frames + 1)))
+            if frame <= ramp_end:
+                model.set_gravity(gravity * float(np.clip((frame - sew_frames + 1) / (settings.gravity_ramp_frames + 1), 0.0, 1.0)))
                 solver.notify_model_changed(newton.ModelFlags.MODEL_PROPERTIES)
                 simulate_frame(frame)
             elif use_graph:
@@ -468,8 +534,8 @@ def drape(
                 energy[g][frame] = 0.5 * float(mass[sl] @ v2[sl])
             advance()
             moving = max(np.mean(np.linalg.norm(p[frame + 1] - p[frame], axis=1) > static_motion) for p in positions)
-            static_run = static_run + 1 if frame >= settings.gravity_ramp_frames and 100.0 * moving <= non_static_percent else 0
-            full_gravity = frame + 1 - settings.gravity_ramp_frames
+            static_run = static_run + 1 if frame >= ramp_end and 100.0 * moving <= non_static_percent else 0
+            full_gravity = frame + 1 - ramp_end
             if settled is None and static_run >= settings.settle_frames and full_gravity >= settings.min_full_gravity_frames:
                 settled = frame + 1
             top = max(s[frame] for s in speed)
