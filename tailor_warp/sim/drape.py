@@ -201,7 +201,7 @@ class Sewing:
 
     groups: np.ndarray  # (N,) int
     frames: int = 60
-    pull: float = 0.03
+    pull: float = 0.1
 
 
 @dataclass

@@ -117,7 +117,7 @@ class SewnGarment:
 SEW_SETTINGS = DrapeSettings(frames=360, stop_when_settled=True)
 
 
-def sew(body: Body, garment: Garment, settings: DrapeSettings = SEW_SETTINGS, sewing_frames: int = 90, pull: float = 0.03,
+def sew(body: Body, garment: Garment, settings: DrapeSettings = SEW_SETTINGS, sewing_frames: int = 90, pull: float = 0.1,
         device: str = "cpu", progress: bool = False) -> SewnGarment:
     """``garment`` sewn from its flat panels on ``body`` and settled (at most ``settings.frames`` frames in all)."""
     panels = flat_panels(garment, body)
