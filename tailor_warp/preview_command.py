@@ -6,6 +6,8 @@ else the default ``settled`` variant, the delivered garment), the albedo texture
 ``diffuseColor``, and the hair's render grooms when the avatar has a hair layer. Writes
 ``preview_front.png``, ``preview_side.png``, ``preview_back.png`` and ``preview_sheet.png``
 (:func:`tailor_warp.preview.render_previews`) into ``DIR`` (default: the avatar's ``previews/``).
+``--outfit NAME`` draws one outfit of an avatar with several (``tailor_warp.usd.outfit``), into
+that outfit's ``previews/`` by default.
 """
 
 from __future__ import annotations
@@ -26,7 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("avatar", help="an avatar folder or its avatar.usda")
     parser.add_argument("--time", type=float, default=None,
                         help="time code to draw the garments at, within the avatar's start..end (default: the delivered garments)")
-    parser.add_argument("-o", "--out", default=None, help="output folder (default: the avatar's previews/)")
+    parser.add_argument("--outfit", metavar="NAME", help="draw outfit NAME of an avatar with several (default: the selected one)")
+    parser.add_argument("-o", "--out", default=None,
+                        help="output folder (default: the avatar's previews/, or its outfits/NAME/previews/ with --outfit)")
     parser.add_argument("--width", type=int, default=512, help="width of each view in pixels")
     parser.add_argument("--height", type=int, default=768, help="height of each view in pixels")
     parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N")
@@ -58,15 +62,18 @@ def run(args: argparse.Namespace) -> int:
     from tailor_warp.usd.avatar import avatar_file
     from tailor_warp.usd.body import BODY_PATH, read_body
     from tailor_warp.usd.drape import select_drape
-    from tailor_warp.usd.garment import ANIMATION, GARMENTS_PATH, garment_id, read_garments
+    from tailor_warp.usd.garment import ANIMATION, GARMENTS_PATH, garment_id, garments_on_stage
     from tailor_warp.usd.hair import read_hair
+    from tailor_warp.usd.outfit import outfit_dir, select_outfit
     from tailor_warp.usd.stage import open_stage
 
     for name in ("width", "height"):
         check_range("preview", f"--{name}", getattr(args, name), 16, 8192)
     avatar = avatar_file(args.avatar)
     stage = open_stage(avatar)
-    body, garments, hair = read_body(avatar), read_garments(avatar), read_hair(avatar)
+    if args.outfit is not None:
+        select_outfit(stage, args.outfit)
+    body, garments, hair = read_body(avatar), garments_on_stage(stage, avatar), read_hair(avatar)
     prims = [stage.GetPrimAtPath(f"{GARMENTS_PATH}/{garment_id(g.name)}") for g in garments]
     if args.time is not None:
         start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
@@ -81,7 +88,8 @@ def run(args: argparse.Namespace) -> int:
     meshes = avatar_meshes(body, garments, garment_textures=[albedo_texture(p) for p in prims])
     meshes[0] = PreviewMesh(body.vertices, body.faces, SKIN, uv=body.uv, uv_faces=body.uv_faces,
                             texture=albedo_texture(stage.GetPrimAtPath(BODY_PATH)))
-    out = Path(args.out) if args.out else avatar.parent / "previews"
+    folder = outfit_dir(avatar, args.outfit) if args.outfit is not None else avatar.parent
+    out = Path(args.out) if args.out else folder / "previews"
     paths = render_previews(meshes, out, width=args.width, height=args.height, device=args.device,
                             strands=preview_strands(hair) if hair is not None else None)
     log.info("preview: %d garment(s)%s%s -> %s", len(garments), ", hair" if hair is not None else "",

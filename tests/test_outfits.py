@@ -145,6 +145,21 @@ def test_a_failed_outfit_leaves_the_avatar_as_it_was(avatar, monkeypatch):
     assert not [p for p in (out / "outfits").iterdir() if p.name.startswith(".")]
 
 
+def test_preview_draws_the_outfit_asked_for(avatar, tmp_path):
+    import OpenImageIO as oiio
+
+    out, _, _, _ = avatar
+
+    def front(outfit: str) -> np.ndarray:
+        assert main(["preview", str(out), "--outfit", outfit, "--width", "64", "--height", "96", "-o", str(tmp_path / outfit)]) == 0
+        return np.asarray(oiio.ImageBuf(str(tmp_path / outfit / "preview_front.png")).get_pixels(oiio.UINT8))
+
+    first, summer = front("default"), front("summer")
+    rows = np.flatnonzero((first != summer).any(axis=(1, 2)))  # where the drawings differ: the t-shirt and the shorts
+    assert rows.size > 0 and rows.min() < 0.45 * first.shape[0]  # the t-shirt's rows (above the hips) differ too
+    assert main(["preview", str(out), "--outfit", "winter"]) == 2
+
+
 def test_outfit_names_are_checked_before_any_work(avatar, capsys):
     out, _, _, _ = avatar
     with pytest.raises(InvalidParameterError, match="letters, digits and underscores"):

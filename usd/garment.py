@@ -173,11 +173,16 @@ def write_garment_layer(avatar_usda: Path | str, garment: Garment, color: tuple[
 
 def read_garments(avatar_usda: Path | str) -> list[Garment]:
     """Every garment of the avatar (``avatar.usda`` or one garment layer), in prim order."""
-    stage = open_stage(avatar_usda)
+    return garments_on_stage(open_stage(avatar_usda), avatar_usda)
+
+
+def garments_on_stage(stage: Usd.Stage, source: Path | str) -> list[Garment]:
+    """Every garment ``stage`` composes (with its variant selections: an outfit, say), in prim order;
+    ``source`` names the file in errors."""
     scope = stage.GetPrimAtPath(GARMENTS_PATH)
     if not scope:
         return []
-    return [_read_garment(stage, prim, avatar_usda) for prim in scope.GetChildren() if prim.IsA(UsdGeom.Mesh)]
+    return [_read_garment(stage, prim, source) for prim in scope.GetChildren() if prim.IsA(UsdGeom.Mesh)]
 
 
 def shape_in_variant(stage: Usd.Stage, prim: Usd.Prim, variant: str) -> np.ndarray | None:

@@ -72,8 +72,14 @@ def outfit_names(avatar_usda: Path | str) -> list[str]:
 
 
 def outfit_folder(name: str) -> str:
-    """Where outfit ``name``'s layers live, relative to the root (the first outfit: beside it)."""
+    """Where another outfit ``name``'s files live, relative to the root."""
     return f"{OUTFITS_DIR}/{check_outfit_name(name)}"
+
+
+def outfit_dir(avatar_usda: Path | str, name: str) -> Path:
+    """The folder of outfit ``name``'s files (garments/, previews/, report.json): beside the root for the first outfit."""
+    root = Path(avatar_usda).parent
+    return root if name == first_outfit(avatar_usda) else root / outfit_folder(name)
 
 
 def add_outfit_variant(avatar_usda: Path | str, name: str, payloads: dict[str, str]) -> None:
@@ -145,14 +151,18 @@ def _move_children(layer: Sdf.Layer, source: Sdf.PrimSpec, target: Sdf.PrimSpec)
 
 
 def select_outfit(stage: Usd.Stage, name: str) -> None:
-    """Select outfit ``name`` in the stage's session layer (no file changes); an unknown name is bad input."""
+    """Select outfit ``name`` in the stage's session layer (no file changes); an unknown name is bad input.
+
+    An avatar with one outfit has no variant set: its first outfit's name is the one accepted.
+    """
     prim = stage.GetPrimAtPath(GARMENTS_PATH)
-    variants = prim.GetVariantSet(OUTFIT_VARIANT_SET) if prim else None
-    names = variants.GetVariantNames() if variants else []
+    variants = prim.GetVariantSet(OUTFIT_VARIANT_SET) if prim and prim.HasVariantSets() else None
+    names = variants.GetVariantNames() if variants else [str(stage.GetRootLayer().customLayerData.get(OUTFIT_KEY, DEFAULT_OUTFIT))]
     if name not in names:
-        raise InvalidParameterError(f"outfit {name!r} is not in this avatar: expected one of {', '.join(names) or '(none)'}")
-    with Usd.EditContext(stage, stage.GetSessionLayer()):
-        variants.SetVariantSelection(name)
+        raise InvalidParameterError(f"outfit {name!r} is not in this avatar: expected one of {', '.join(names)}")
+    if variants:
+        with Usd.EditContext(stage, stage.GetSessionLayer()):
+            variants.SetVariantSelection(name)
 
 
 def repoint_moved_layer(layer_path: Path, old_root: Path, new_root: Path, shared_root: Path) -> None:
@@ -187,6 +197,7 @@ __all__ = [
     "first_outfit",
     "garment_payloads",
     "name_first_outfit",
+    "outfit_dir",
     "outfit_folder",
     "outfit_names",
     "repoint_moved_layer",
