@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Usd, UsdGeom
+from pxr import Sdf, Usd, UsdGeom
 
 from tailor_warp.cli import main
 from tailor_warp.errors import InvalidParameterError
@@ -143,6 +143,30 @@ def test_a_failed_outfit_leaves_the_avatar_as_it_was(avatar, monkeypatch):
     assert _files(out) == before
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]
     assert not [p for p in (out / "outfits").iterdir() if p.name.startswith(".")]
+
+
+def test_a_garment_written_later_joins_the_selected_outfit_only(avatar, tmp_path):
+    """tailor fit / texture rewrite a garment's payload: on an avatar with outfits it lands in the selected one."""
+    import shutil
+
+    from tailor_warp.usd.stage import add_payload
+
+    out, _, _, _ = avatar
+    copy = tmp_path / "alice"
+    shutil.copytree(out, copy)
+    root = copy / "avatar.usda"
+    add_payload(root, f"{GARMENTS_PATH}/tshirt", "./garments/tshirt.usdc")  # the selected (first) outfit's own garment again
+    layer = Sdf.Layer.FindOrOpen(str(root))
+    assert [c.name for c in layer.GetPrimAtPath(GARMENTS_PATH).nameChildren] == []  # nothing outside the variants
+    layer.GetPrimAtPath(GARMENTS_PATH).variantSelections[OUTFIT_VARIANT_SET] = "summer"
+    layer.Save()
+    add_payload(root, f"{GARMENTS_PATH}/tshirt", "./garments/tshirt.usdc")  # written with summer selected: joins summer
+
+    def names(outfit: str) -> set[str]:
+        stage = _stage(copy, outfit)
+        return {p.GetName() for p in stage.GetPrimAtPath(GARMENTS_PATH).GetChildren()}
+
+    assert names("default") == {"tshirt"} and names("summer") == {"shorts", "tshirt"}
 
 
 def test_preview_draws_the_outfit_asked_for(avatar, tmp_path):

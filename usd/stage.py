@@ -145,12 +145,14 @@ def add_payload(root_path: Path | str, prim_path: str, layer_path: str) -> None:
 
     The root gets a typeless ``def`` at ``prim_path`` whose one payload is that prim of that layer:
     the prim's whole content stays in its own file and is read only when the prim is loaded
-    (``Usd.Stage.Open(root, Usd.Stage.LoadNone)`` opens the avatar without reading it). An older
-    root listing the layer as a sublayer loses that entry.
+    (``Usd.Stage.Open(root, Usd.Stage.LoadNone)`` opens the avatar without reading it). Where the
+    parent selects a variant (an avatar with several outfits), the ``def`` goes into that variant,
+    so a garment written later joins the selected outfit instead of every one. An older root
+    listing the layer as a sublayer loses that entry.
     """
     with edited_layer(root_path) as layer:
         layer.subLayerPaths = [p for p in layer.subLayerPaths if not _same_layer(p, layer_path)]
-        spec = Sdf.CreatePrimInLayer(layer, prim_path)
+        spec = _spec_to_author(layer, prim_path)
         spec.specifier = Sdf.SpecifierDef
         spec.payloadList.ClearEditsAndMakeExplicit()
         spec.payloadList.explicitItems = [Sdf.Payload(layer_path, Sdf.Path(prim_path))]
@@ -177,6 +179,21 @@ def selected_spec(layer: Sdf.Layer, prim_path: str) -> Sdf.PrimSpec | None:
             return None
         spec = child
     return spec
+
+
+def _spec_to_author(layer: Sdf.Layer, prim_path: str) -> Sdf.PrimSpec:
+    """The spec to author ``prim_path`` on: inside the variant its parent selects in ``layer``, if any; created where missing."""
+    path = Sdf.Path(prim_path)
+    parent = selected_spec(layer, str(path.GetParentPath()))
+    if parent is None:
+        return Sdf.CreatePrimInLayer(layer, prim_path)
+    for set_name, selection in parent.variantSelections.items():
+        variant_set = parent.variantSets.get(set_name)
+        variant = variant_set.variants.get(selection) if variant_set is not None else None
+        if variant is not None:
+            parent = variant.primSpec
+            break
+    return parent.nameChildren.get(path.name) or Sdf.PrimSpec(parent, path.name, Sdf.SpecifierDef)
 
 
 def payload_layer(root_path: Path | str, prim_path: str) -> Path | None:
