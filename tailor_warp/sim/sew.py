@@ -101,7 +101,8 @@ class SewnGarment:
         return self.vertices_at(-1)
 
     def seam_gap(self, frame: int = -1) -> float:
-        """The widest distance [m] between two copies of one sewn vertex at ``frame``."""
+        """How far open the seams are at ``frame`` [m]: twice the largest distance of a copy from its
+        vertex (the mean of its copies), which is the gap itself where a vertex has two copies."""
         q = self.drape.positions[0][frame]
         gaps = np.linalg.norm(q - self.vertices_at(frame)[self.panels.vertex_of], axis=1)
         return float(2.0 * gaps.max())
