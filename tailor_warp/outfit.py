@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Any
 
 from tailor_warp.atomic import write_json_atomic
-from tailor_warp.errors import InputFileError
 from tailor_warp.pipeline import GenerateSettings, generate
 from tailor_warp.spec import AvatarSpec
 
@@ -33,7 +32,7 @@ def generate_outfit(prompt: str | AvatarSpec, avatar_dir: Path | str, name: str,
                     settings: GenerateSettings | None = None, **overrides: Any) -> dict[str, Any]:
     """Add the prompt's garments to the avatar in ``avatar_dir`` as outfit ``name``; returns the outfit's summary.
 
-    Where ``avatar_dir`` holds no avatar yet, this is :func:`generate` with the first outfit called ``name``.
+    Where ``avatar_dir`` holds no ``avatar.usda`` yet, this is :func:`generate` with the first outfit called ``name``.
     """
     from tailor_warp.body import read_body
     from tailor_warp.usd.avatar import avatar_file
@@ -44,13 +43,10 @@ def generate_outfit(prompt: str | AvatarSpec, avatar_dir: Path | str, name: str,
     avatar_dir = Path(avatar_dir)
     root = avatar_file(avatar_dir)
     settings = dataclasses.replace(settings or GenerateSettings(), **overrides)
-    if not avatar_dir.exists():
+    if not root.is_file():
         summary = generate(prompt, avatar_dir, seed, settings)
         name_first_outfit(root, name)
         return {**summary, "outfit": name}
-    if not root.is_file():
-        raise InputFileError(f"{str(avatar_dir)!r} holds no avatar.usda: expected an avatar folder written by 'tailor generate', "
-                             "or a new folder")
     check_new_outfit(root, name)  # before the minutes of generating it
     body = read_body(root)
     spec = _dressing(prompt, body.spec, seed, settings)

@@ -184,6 +184,16 @@ def test_preview_draws_the_outfit_asked_for(avatar, tmp_path):
     assert main(["preview", str(out), "--outfit", "winter"]) == 2
 
 
+def test_a_new_folder_gets_a_first_outfit_of_the_name_given(avatar, tmp_path):
+    _, _, _, settings = avatar
+    out = tmp_path / "bob"
+    generate_outfit(FIRST, out, "casual", seed=2, settings=settings)
+    assert outfit_names(out / "avatar.usda") == ["casual"] and (out / "garments" / "tshirt.usdc").is_file()
+    generate_outfit(SUMMER, out, "summer", seed=2, settings=settings)
+    assert outfit_names(out / "avatar.usda") == ["casual", "summer"]
+    assert _stage(out).GetPrimAtPath(GARMENTS_PATH).GetVariantSet(OUTFIT_VARIANT_SET).GetVariantSelection() == "casual"
+
+
 def test_outfit_names_are_checked_before_any_work(avatar, capsys):
     out, _, _, _ = avatar
     with pytest.raises(InvalidParameterError, match="letters, digits and underscores"):
