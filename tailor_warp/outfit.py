@@ -25,7 +25,7 @@ from tailor_warp.spec import AvatarSpec
 
 log = logging.getLogger(__name__)
 
-MOVED = ("garments", "previews", "report.json")  # with the drape layer: what an outfit owns of an avatar folder
+MOVED = ("garments", "previews")  # with the drape layer and report.json: what an outfit owns of an avatar folder
 
 
 def generate_outfit(prompt: str | AvatarSpec, avatar_dir: Path | str, name: str, seed: int = 0,

@@ -41,7 +41,11 @@ def check_outfit_name(name: str) -> str:
 
 def first_outfit(avatar_usda: Path | str) -> str:
     """The name of the avatar's first outfit (the one whose files are ``garments/`` and ``drape.usdc``)."""
-    return str(opened_layer(avatar_usda).customLayerData.get(OUTFIT_KEY, DEFAULT_OUTFIT))
+    return _first_outfit_of(opened_layer(avatar_usda))
+
+
+def _first_outfit_of(root: Sdf.Layer) -> str:
+    return str(root.customLayerData.get(OUTFIT_KEY, DEFAULT_OUTFIT))
 
 
 def name_first_outfit(avatar_usda: Path | str, name: str) -> None:
@@ -157,7 +161,7 @@ def select_outfit(stage: Usd.Stage, name: str) -> None:
     """
     prim = stage.GetPrimAtPath(GARMENTS_PATH)
     variants = prim.GetVariantSet(OUTFIT_VARIANT_SET) if prim and prim.HasVariantSets() else None
-    names = variants.GetVariantNames() if variants else [str(stage.GetRootLayer().customLayerData.get(OUTFIT_KEY, DEFAULT_OUTFIT))]
+    names = variants.GetVariantNames() if variants else [_first_outfit_of(stage.GetRootLayer())]
     if name not in names:
         raise InvalidParameterError(f"outfit {name!r} is not in this avatar: expected one of {', '.join(names)}")
     if variants:

@@ -169,16 +169,22 @@ def selected_spec(layer: Sdf.Layer, prim_path: str) -> Sdf.PrimSpec | None:
     for name in prim_path.strip("/").split("/"):
         child = spec.nameChildren.get(name)
         if child is None:
-            for set_name, selection in spec.variantSelections.items():
-                variant_set = spec.variantSets.get(set_name)
-                variant = variant_set.variants.get(selection) if variant_set is not None else None
-                child = variant.primSpec.nameChildren.get(name) if variant is not None else None
-                if child is not None:
-                    break
+            variant = _selected_variant(spec)
+            child = variant.nameChildren.get(name) if variant is not None else None
         if child is None:
             return None
         spec = child
     return spec
+
+
+def _selected_variant(spec: Sdf.PrimSpec) -> Sdf.PrimSpec | None:
+    """The prim spec of the variant ``spec`` selects (the first selection that names one it holds), or None."""
+    for set_name, selection in spec.variantSelections.items():
+        variant_set = spec.variantSets.get(set_name)
+        variant = variant_set.variants.get(selection) if variant_set is not None else None
+        if variant is not None:
+            return variant.primSpec
+    return None
 
 
 def _spec_to_author(layer: Sdf.Layer, prim_path: str) -> Sdf.PrimSpec:
@@ -187,12 +193,7 @@ def _spec_to_author(layer: Sdf.Layer, prim_path: str) -> Sdf.PrimSpec:
     parent = selected_spec(layer, str(path.GetParentPath()))
     if parent is None:
         return Sdf.CreatePrimInLayer(layer, prim_path)
-    for set_name, selection in parent.variantSelections.items():
-        variant_set = parent.variantSets.get(set_name)
-        variant = variant_set.variants.get(selection) if variant_set is not None else None
-        if variant is not None:
-            parent = variant.primSpec
-            break
+    parent = _selected_variant(parent) or parent
     return parent.nameChildren.get(path.name) or Sdf.PrimSpec(parent, path.name, Sdf.SpecifierDef)
 
 

@@ -115,7 +115,7 @@ class SewnGarment:
         return sums / np.maximum(count, 1)[:, None]
 
 
-SEW_SETTINGS = DrapeSettings(frames=360, stop_when_settled=True)
+SEW_SETTINGS = DrapeSettings(frames=360)
 
 
 def sew(body: Body, garment: Garment, settings: DrapeSettings = SEW_SETTINGS, sewing_frames: int = 90, pull: float = 0.1,
