@@ -18,6 +18,7 @@ from tailor_warp.kernels.blocking import Cylinders, cylinders
 from tailor_warp.kernels.collision import BodyMesh, body_mesh, closest_points, signed_distance
 from tailor_warp.kernels.njf import NJFOperators, PoissonSystem, njf_operators, poisson_system
 from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, surface_topology
+from tailor_warp.kernels.symmetry import mirror_grid
 from tailor_warp.kernels.torch_bridge import (
     angle_barrier_loss,
     blocking_loss,
@@ -45,6 +46,7 @@ __all__ = [
     "cylinders",
     "jacobians_from_vertices",
     "laplacian_loss",
+    "mirror_grid",
     "njf_operators",
     "normal_consistency_loss",
     "poisson_system",

@@ -9,9 +9,10 @@ The kernel takes plain arrays; placing cylinders from body landmarks is the fit 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+import torch
 import warp as wp
 
 from tailor_warp.errors import InvalidParameterError
@@ -24,9 +25,19 @@ class Cylinders:
     ends: np.ndarray  # (K, 3)
     directions: np.ndarray  # (K, 3), unit
     radii: np.ndarray  # (K,)
+    # float32 copies per torch device, made once: a CUDA graph cannot copy from the host
+    _on_device: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.radii)
+
+    def tensors(self, device: torch.device) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """``(ends, directions, radii)`` as float32 tensors on ``device``."""
+        key = str(device)
+        if key not in self._on_device:
+            self._on_device[key] = tuple(torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32, device=device)
+                                         for a in (self.ends, self.directions, self.radii))
+        return self._on_device[key]
 
 
 def cylinders(ends: np.ndarray, directions: np.ndarray, radii: np.ndarray) -> Cylinders:

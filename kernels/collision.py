@@ -140,10 +140,16 @@ def collision_loss_kernel(
         wp.atomic_add(loss, 0, wp.max(eps - d, 0.0) * scale)
 
 
-def query_closest(points: wp.array, body: BodyMesh, bound: float = MAX_QUERY_DISTANCE) -> tuple[wp.array, wp.array]:
-    """(closest points, signs) of Warp ``points`` (vec3) on ``body``; sign 0 beyond ``bound`` outside."""
-    closest = wp.empty(points.shape[0], dtype=wp.vec3, device=points.device)
-    signs = wp.empty(points.shape[0], dtype=wp.float32, device=points.device)
+def query_closest(points: wp.array, body: BodyMesh, bound: float = MAX_QUERY_DISTANCE,
+                  out: tuple[wp.array, wp.array] | None = None) -> tuple[wp.array, wp.array]:
+    """(closest points, signs) of Warp ``points`` (vec3) on ``body``; sign 0 beyond ``bound`` outside.
+
+    ``out`` takes the two result arrays from the caller (a CUDA graph must not allocate through Warp).
+    """
+    if out is None:
+        out = (wp.empty(points.shape[0], dtype=wp.vec3, device=points.device),
+               wp.empty(points.shape[0], dtype=wp.float32, device=points.device))
+    closest, signs = out
     wp.launch(closest_point_kernel, points.shape[0], inputs=[body.mesh.id, int(body.winding), float(bound), points], outputs=[closest, signs], device=points.device)
     return closest, signs
 

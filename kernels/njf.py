@@ -22,6 +22,12 @@ figures in benchmarks/README.md) over SciPy's SuperLU, a Jacobi-preconditioned C
 from the last iteration (hundreds of times slower) and cholespy's float32 factor (no faster on
 the CPU, with an error of 2e-5 of the mesh's size against 4e-13).
 Since L is symmetric, the backward pass is one more solve with the same factor.
+
+On CUDA a template of at most ``DENSE_SOLVE_MAX_VERTICES`` free vertices is instead solved with the
+dense inverse of the reduced matrix (float64, from torch's Cholesky on the GPU, built once): a solve
+is then one matrix product, which reads the inverse once (0.8 GB at 10k vertices) at the GPU's
+memory bandwidth, where CHOLMOD's two triangular solves run level by level; and a matrix product
+can be captured in a CUDA graph, which cholespy's solve cannot (``tailor_warp.fit.graph``).
 """
 
 
@@ -39,6 +45,11 @@ import warp as wp
 from tailor_warp.devices import resolve_device
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
 from tailor_warp.mesh_arrays import checked_mesh
+
+SOLVERS = ("auto", "cholespy", "dense")
+# free vertices up to which CUDA solves with the dense inverse: 16k is 2 GB of float64 (and as much
+# again while it is built), the most a fit on a shared GPU should hold; beyond, cholespy
+DENSE_SOLVE_MAX_VERTICES = 16_384
 
 
 @functools.cache
@@ -181,7 +192,13 @@ class PoissonSystem:
     counts: torch.Tensor  # (C, 1) float64
     centroids: torch.Tensor  # (C, 3) float64
     free: torch.Tensor  # (V - C,) int64
-    factor: cholespy.CholeskySolverD
+    factor: cholespy.CholeskySolverD | None  # one of factor and inverse is set
+    inverse: torch.Tensor | None  # (V - C, V - C) float64, the reduced matrix's inverse
+
+    @property
+    def capturable(self) -> bool:
+        """Whether a solve can be captured in a CUDA graph (a matrix product; cholespy's cannot)."""
+        return self.inverse is not None and self.inverse.is_cuda
 
     @property
     def n_vertices(self) -> int:
@@ -194,8 +211,11 @@ class PoissonSystem:
     def solve(self, rhs: torch.Tensor) -> torch.Tensor:
         """x (V, 3) float64 with L x = rhs on the free vertices and x = 0 on the pinned ones."""
         b = rhs[self.free].contiguous()
-        x = torch.empty_like(b)
-        self.factor.solve(b, x)
+        if self.inverse is not None:
+            x = self.inverse @ b
+        else:
+            x = torch.empty_like(b)
+            self.factor.solve(b, x)
         out = torch.zeros_like(rhs)
         out[self.free] = x
         return out
@@ -207,22 +227,36 @@ class PoissonSystem:
 
 
 def poisson_system(
-    vertices: np.ndarray, faces: np.ndarray, device: str | None = None, dtype: torch.dtype = torch.float32
+    vertices: np.ndarray, faces: np.ndarray, device: str | None = None, dtype: torch.dtype = torch.float32,
+    solver: str = "auto",
 ) -> PoissonSystem:
-    """The prefactored NJF Poisson system of the template ``(vertices, faces)`` on ``device``."""
+    """The prefactored NJF Poisson system of the template ``(vertices, faces)`` on ``device``.
+
+    ``solver``: ``"cholespy"`` (CHOLMOD's factor), ``"dense"`` (the inverse, see the module
+    docstring) or ``"auto"``: dense on CUDA up to ``DENSE_SOLVE_MAX_VERTICES`` free vertices,
+    cholespy otherwise.
+    """
     if dtype not in (torch.float32, torch.float64):
         raise InvalidParameterError(f"dtype {dtype} is not supported: expected torch.float32 or torch.float64")
+    if solver not in SOLVERS:
+        raise InvalidParameterError(f"Poisson solver {solver!r} is unknown: expected one of {', '.join(SOLVERS)}")
     device = resolve_device(device)
     ops = njf_operators(vertices, faces)
     tdev = torch.device(device)
     reduced = ops.reduced_laplacian().tocoo()
-    factor = cholespy.CholeskySolverD(
-        len(ops.free),
-        torch.as_tensor(reduced.row, dtype=torch.int32, device=tdev),
-        torch.as_tensor(reduced.col, dtype=torch.int32, device=tdev),
-        torch.as_tensor(reduced.data, dtype=torch.float64, device=tdev),
-        cholespy.MatrixType.COO,
-    )
+    if solver == "auto":
+        solver = "dense" if tdev.type == "cuda" and len(ops.free) <= DENSE_SOLVE_MAX_VERTICES else "cholespy"
+    factor = inverse = None
+    if solver == "dense":
+        inverse = _dense_inverse(reduced, tdev)
+    else:
+        factor = cholespy.CholeskySolverD(
+            len(ops.free),
+            torch.as_tensor(reduced.row, dtype=torch.int32, device=tdev),
+            torch.as_tensor(reduced.col, dtype=torch.int32, device=tdev),
+            torch.as_tensor(reduced.data, dtype=torch.float64, device=tdev),
+            cholespy.MatrixType.COO,
+        )
     counts = np.bincount(ops.components, minlength=ops.n_components).astype(np.float64)[:, None]
     return PoissonSystem(
         operators=ops,
@@ -237,4 +271,17 @@ def poisson_system(
         centroids=torch.as_tensor(ops.centroids, device=tdev),
         free=torch.as_tensor(ops.free, device=tdev),
         factor=factor,
+        inverse=inverse,
     )
+
+
+def _dense_inverse(reduced: sp.coo_matrix, device: torch.device) -> torch.Tensor:
+    """The inverse of the positive definite ``reduced`` matrix, float64 on ``device``, by Cholesky."""
+    n = reduced.shape[0]
+    matrix = torch.zeros((n, n), dtype=torch.float64, device=device)
+    rows = torch.as_tensor(reduced.row, dtype=torch.int64, device=device)
+    cols = torch.as_tensor(reduced.col, dtype=torch.int64, device=device)
+    matrix.index_put_((rows, cols), torch.as_tensor(reduced.data, dtype=torch.float64, device=device), accumulate=True)
+    factor = torch.linalg.cholesky(matrix)
+    del matrix
+    return torch.cholesky_inverse(factor)

@@ -1,7 +1,10 @@
 """Area-weighted surface samples with barycentric coordinates, differentiable in vertex positions.
 
 The draw (which face, which barycentrics) is discrete and redrawn on every call from a seed with
-Warp's counter-based RNG, so the same seed gives the same samples on the CPU and on CUDA. The
+Warp's counter-based RNG, so the same seed gives the same samples on the CPU and on CUDA (up to
+the rounding of the area CDF, which can move a draw that lands on a face boundary). The seed
+is read from a device array, so a CUDA graph that advances it on the device draws fresh samples on
+every replay. The
 points are a linear function of the vertices given the draw; that is what carries the gradient.
 """
 
@@ -25,13 +28,13 @@ def sampling_kernels(scalar: type) -> tuple[wp.Kernel, wp.Kernel, wp.Kernel]:
 
     @wp.kernel(module="unique")
     def draw_samples(
-        seed: int,
+        seed: wp.array(dtype=wp.int32),
         cdf: wp.array(dtype=wp.float32),
         face_ids: wp.array(dtype=wp.int32),
         barycentrics: wp.array(dtype=vec3),
     ):
         i = wp.tid()
-        state = wp.rand_init(seed, i)
+        state = wp.rand_init(seed[0], i)
         n = cdf.shape[0]
         target = wp.randf(state) * cdf[n - 1]
         face_ids[i] = wp.min(wp.lower_bound(cdf, target), n - 1)

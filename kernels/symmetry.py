@@ -63,20 +63,28 @@ def chamfer_loss_kernel(
     wp.atomic_add(loss, 0, wp.dot(r, r) * scale)
 
 
-def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray) -> wp.array:
+def mirror_grid(device) -> wp.HashGrid:
+    """A hash grid for :func:`nearest_mirror_neighbours`, to build once and rebuild every call."""
+    return wp.HashGrid(128, 128, 128, device=device)
+
+
+def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray, grid: wp.HashGrid | None = None,
+                              out: wp.array | None = None) -> wp.array:
     """For each Warp point (vec3), the index of the sample nearest to its mirror image.
 
     ``bounds`` is the (2, 3) bounding box of the points and their mirror images; the grid cell
-    is the mean sample spacing on a surface about the size of that box.
+    is the mean sample spacing on a surface about the size of that box. ``grid`` (from
+    :func:`mirror_grid`) and ``out`` (int32, one per point) let a caller keep every buffer: a
+    CUDA graph replays into the buffers it was captured with.
     """
     n = points.shape[0]
     lo, hi = bounds
     extent = np.maximum(hi - lo, 1e-9)
     surface = 2.0 * (extent[0] * extent[1] + extent[1] * extent[2] + extent[2] * extent[0])
     cell = float(max(np.sqrt(surface / max(n, 1)), 1e-6))
-    grid = wp.HashGrid(128, 128, 128, device=points.device)
+    grid = grid or mirror_grid(points.device)
     grid.build(points, cell)
-    neighbours = wp.empty(n, dtype=wp.int32, device=points.device)
+    neighbours = out if out is not None else wp.empty(n, dtype=wp.int32, device=points.device)
     wp.launch(
         mirror_neighbours, n, inputs=[grid.id, points, cell, float(np.linalg.norm(extent))], outputs=[neighbours], device=points.device
     )

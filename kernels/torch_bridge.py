@@ -18,7 +18,7 @@ import warp as wp
 
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.kernels.blocking import Cylinders, blocking_loss_kernel
-from tailor_warp.kernels.collision import BodyMesh, collision_loss_kernel, query_closest
+from tailor_warp.kernels.collision import MAX_QUERY_DISTANCE, BodyMesh, collision_loss_kernel, query_closest
 from tailor_warp.kernels.njf import PoissonSystem, gradient_kernels
 from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, regularizer_kernels
 from tailor_warp.kernels.sampling import sampling_kernels
@@ -55,7 +55,10 @@ def _on_torch_stream(device: torch.device) -> Iterator[str]:
     wp.init()  # idempotent; the losses may be the first Warp call of a process
     wp_device = wp.device_from_torch(device)
     if wp_device.is_cuda:
-        with wp.ScopedStream(wp.stream_from_torch(device)):
+        # Entering waits for Warp's own stream (where BVHs are built); inside a CUDA graph capture
+        # that wait would join an uncaptured stream, and the caller synchronized before capturing.
+        capturing = torch.cuda.is_current_stream_capturing()
+        with wp.ScopedStream(wp.stream_from_torch(device), sync_enter=not capturing):
             yield wp_device.alias
     else:
         yield wp_device.alias
@@ -193,16 +196,25 @@ class _Interpolate(torch.autograd.Function):
 
 
 def sample_surface(
-    vertices: torch.Tensor, faces: torch.Tensor, n: int, seed: int
+    vertices: torch.Tensor, faces: torch.Tensor, n: int, seed: int | torch.Tensor
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """``(points (n, 3), face_ids (n,) int32, barycentrics (n, 3))``: n area-weighted surface samples.
 
     The draw is a function of ``seed`` (and the current face areas) only; ``points`` is
     differentiable with respect to ``vertices``. Use a new seed each iteration for fresh samples.
+    ``seed`` is an int or a one-element integer tensor on the vertices' device (which a CUDA graph
+    can advance without the host); only its low 31 bits count.
     """
     _points3(vertices, "vertices")
     if n < 1:
         raise InvalidParameterError(f"sample count n={n} is not positive: expected n >= 1")
+    if isinstance(seed, torch.Tensor):
+        if seed.numel() != 1 or seed.dtype.is_floating_point or seed.device != vertices.device:
+            raise InvalidParameterError(f"seed tensor {tuple(seed.shape)} {seed.dtype} on {seed.device}: expected one integer "
+                                        f"on the vertices' device {vertices.device}")
+        seeds = (seed.reshape(1) & 0x7FFFFFFF).to(torch.int32)
+    else:
+        seeds = torch.full((1,), int(seed) & 0x7FFFFFFF, dtype=torch.int32, device=vertices.device)
     faces = faces.to(device=vertices.device, dtype=torch.int32)
     face_areas, draw, _ = sampling_kernels(_scalar(vertices))
     vec3 = _vec3(vertices)
@@ -211,10 +223,11 @@ def sample_surface(
     face_ids = torch.empty(n, dtype=torch.int32, device=vertices.device)
     barycentrics = torch.empty((n, 3), dtype=vertices.dtype, device=vertices.device)
     with _on_torch_stream(vertices.device) as dev:
-        wp_areas, wp_cdf = _wp(areas), _wp(cdf)
-        wp.launch(face_areas, len(faces), inputs=[_wp(vertices, vec3), _wp(faces, wp.vec3i)], outputs=[wp_areas], device=dev)
-        wp.utils.array_scan(wp_areas, wp_cdf, inclusive=True)
-        wp.launch(draw, n, inputs=[int(seed) & 0x7FFFFFFF, wp_cdf], outputs=[_wp(face_ids), _wp(barycentrics, vec3)], device=dev)
+        wp.launch(face_areas, len(faces), inputs=[_wp(vertices, vec3), _wp(faces, wp.vec3i)], outputs=[_wp(areas)], device=dev)
+    # torch's scan, not Warp's: Warp's frees its scratch memory synchronously, which a CUDA graph capture forbids
+    torch.cumsum(areas, dim=0, out=cdf)
+    with _on_torch_stream(vertices.device) as dev:
+        wp.launch(draw, n, inputs=[_wp(seeds), _wp(cdf)], outputs=[_wp(face_ids), _wp(barycentrics, vec3)], device=dev)
     return _Interpolate.apply(vertices, faces, face_ids, barycentrics), face_ids, barycentrics
 
 
@@ -259,12 +272,23 @@ def _forward_loss(kernel, dim, inputs: list, device: torch.device) -> torch.Tens
     return loss[0]
 
 
+def closest_on_body(points: torch.Tensor, body: BodyMesh, bound: float = MAX_QUERY_DISTANCE) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(closest (N, 3), signs (N,))`` float32 tensors of ``points`` on ``body`` (see
+    :func:`tailor_warp.kernels.collision.query_closest`), allocated by torch, so that a CUDA graph
+    owns them."""
+    p = _loss_points(points, body.device, "body")
+    closest = torch.empty_like(p)
+    signs = torch.empty(len(p), dtype=torch.float32, device=p.device)
+    with _on_torch_stream(p.device):
+        query_closest(_wp(p, wp.vec3), body, bound=bound, out=(_wp(closest, wp.vec3), _wp(signs)))
+    return closest, signs
+
+
 class _CollisionLoss(torch.autograd.Function):
     @staticmethod
     def forward(ctx, points, body: BodyMesh, eps: float):
-        with _on_torch_stream(points.device):
-            closest, signs = query_closest(_wp(points, wp.vec3), body, bound=max(float(eps), 0.0) + COLLISION_MARGIN)
-        inputs = [points, wp.to_torch(closest), wp.to_torch(signs), float(eps), 1.0 / len(points)]
+        closest, signs = closest_on_body(points, body, bound=max(float(eps), 0.0) + COLLISION_MARGIN)
+        inputs = [points, closest, signs, float(eps), 1.0 / len(points)]
         ctx.inputs = inputs
         return _forward_loss(collision_loss_kernel, len(points), inputs, points.device)
 
@@ -311,44 +335,43 @@ def blocking_loss(points: torch.Tensor, cylinders: Cylinders) -> torch.Tensor:
     p = _loss_points(points, _warp_device(points), "points")
     if len(cylinders) == 0:
         return p.sum() * 0.0
-    ends, directions, radii = (
-        torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32, device=p.device)
-        for a in (cylinders.ends, cylinders.directions, cylinders.radii)
-    )
-    return _BlockingLoss.apply(p, ends, directions, radii)
+    return _BlockingLoss.apply(p, *cylinders.tensors(p.device))
 
 
 class _SymmetryLoss(torch.autograd.Function):
     @staticmethod
-    def forward(ctx, points, bounds: np.ndarray | None):
+    def forward(ctx, points, bounds: np.ndarray | None, grid: wp.HashGrid | None):
         if bounds is None:
             x_max = points[:, 0].abs().max()
             lo = torch.stack([-x_max, points[:, 1].min(), points[:, 2].min()])
             hi = torch.stack([x_max, points[:, 1].max(), points[:, 2].max()])
             bounds = torch.stack([lo, hi]).cpu().numpy().astype(np.float64)
+        neighbours = torch.empty(len(points), dtype=torch.int32, device=points.device)
         with _on_torch_stream(points.device):
-            neighbours = wp.to_torch(nearest_mirror_neighbours(_wp(points, wp.vec3), bounds))
+            nearest_mirror_neighbours(_wp(points, wp.vec3), bounds, grid=grid, out=_wp(neighbours))
         inputs = [points, neighbours, 2.0 / len(points)]
         ctx.inputs = inputs
         return _forward_loss(chamfer_loss_kernel, len(points), inputs, points.device)
 
     @staticmethod
     def backward(ctx, grad):
-        return _adjoint_loss(chamfer_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad), None
+        return _adjoint_loss(chamfer_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad), None, None
 
 
-def symmetry_loss(points: torch.Tensor, bounds: np.ndarray | None = None) -> torch.Tensor:
+def symmetry_loss(points: torch.Tensor, bounds: np.ndarray | None = None, grid: wp.HashGrid | None = None) -> torch.Tensor:
     """L_sym: symmetric Chamfer distance (squared) between ``points`` and their mirror across x = 0.
 
     ``bounds`` (2, 3), a box around the points and their mirror images, sizes the neighbour
     search; the result is exact for any box that holds them. Without it the box is read from the
-    points, a device-to-host copy that makes a CUDA caller wait for the GPU on every call.
+    points, a device-to-host copy that makes a CUDA caller wait for the GPU on every call. ``grid``
+    (from :func:`tailor_warp.kernels.symmetry.mirror_grid`) is rebuilt in place; a caller that
+    gives one keeps it, as a CUDA graph must (a new grid per call otherwise).
     """
     if bounds is not None:
         bounds = np.asarray(bounds, dtype=np.float64)
         if bounds.shape != (2, 3) or not np.isfinite(bounds).all() or (bounds[1] < bounds[0]).any():
             raise InvalidParameterError(f"symmetry bounds must be a finite (2, 3) box [low, high], got {bounds.tolist()}")
-    return _SymmetryLoss.apply(_loss_points(points, _warp_device(points), "points"), bounds)
+    return _SymmetryLoss.apply(_loss_points(points, _warp_device(points), "points"), bounds, grid)
 
 
 class _LaplacianLoss(torch.autograd.Function):

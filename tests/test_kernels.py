@@ -82,6 +82,7 @@ def component_centered(v: np.ndarray, faces: np.ndarray) -> np.ndarray:
 def test_njf_round_trip_recovers_vertices_up_to_translation(name, device):
     v, f = MESHES[name]()
     system = K.poisson_system(v, f, device, torch.float64)
+    assert system.capturable == device.startswith("cuda")  # "auto": the dense inverse on CUDA
     rng = np.random.default_rng(3)
     # a smooth non-rigid deformation plus a different translation per component
     target = v + 0.1 * np.sin(3 * v[:, [1, 2, 0]]) + rng.normal(size=3)
@@ -106,10 +107,12 @@ def test_jacobians_match_igl_gradient_operator():
     np.testing.assert_allclose(jac, reference, atol=1e-10)
 
 
-def test_poisson_solve_is_the_area_weighted_least_squares_solution():
+@pytest.mark.parametrize("solver", ["cholespy", "dense"])
+def test_poisson_solve_is_the_area_weighted_least_squares_solution(solver):
     """For Jacobians that no mesh has, the result minimizes sum_f A_f |G_f Phi - J_f|^2 (dense lstsq)."""
     v, f = two_components()
-    system = K.poisson_system(v, f, "cpu", torch.float64)
+    system = K.poisson_system(v, f, "cpu", torch.float64, solver=solver)
+    assert (system.inverse is not None) == (solver == "dense") and (system.factor is not None) == (solver == "cholespy")
     rng = np.random.default_rng(5)
     jac = rng.normal(size=(len(f), 3, 3))
     phi = K.vertices_from_jacobians(system, torch.as_tensor(jac)).numpy()
@@ -120,11 +123,12 @@ def test_poisson_solve_is_the_area_weighted_least_squares_solution():
     np.testing.assert_allclose(component_centered(phi, f), component_centered(lsq, f), atol=1e-8)
 
 
+@pytest.mark.parametrize("solver", ["cholespy", "dense"])
 @pytest.mark.parametrize("seed", SEEDS)
-def test_njf_gradients_match_finite_differences(seed):
+def test_njf_gradients_match_finite_differences(seed, solver):
     v, f = two_components()
     v = jittered(v, seed)
-    system = K.poisson_system(v, f, "cpu", torch.float64)
+    system = K.poisson_system(v, f, "cpu", torch.float64, solver=solver)
     rng = np.random.default_rng(seed)
     verts = torch.as_tensor(v + rng.normal(scale=0.05, size=v.shape)).requires_grad_()
     assert torch.autograd.gradcheck(lambda x: K.jacobians_from_vertices(system, x), (verts,))
@@ -151,6 +155,8 @@ def test_degenerate_and_malformed_templates_are_rejected():
         K.poisson_system(*sphere(1)[:1], np.array([[0, 1, 9999]]), device="cpu")
     with pytest.raises(InvalidParameterError, match="expected"):
         K.poisson_system(*sphere(1), device="cpu", dtype=torch.int32)
+    with pytest.raises(InvalidParameterError, match="solver 'lu' is unknown: expected one of auto, cholespy, dense"):
+        K.poisson_system(*sphere(1), device="cpu", solver="lu")
     system = K.poisson_system(*sphere(1), device="cpu")
     with pytest.raises(InvalidParameterError, match="shape"):
         K.vertices_from_jacobians(system, torch.zeros(3, 3, 3))
@@ -182,8 +188,13 @@ def test_samples_follow_the_seed():
     b = K.sample_surface(verts, torch.as_tensor(f), 1000, seed=1)[0]
     c = K.sample_surface(verts, torch.as_tensor(f), 1000, seed=2)[0]
     assert torch.equal(a, b) and not torch.equal(a, c)
+    # a seed a CUDA graph can advance: a device tensor, the same draw as the int (low 31 bits)
+    d = K.sample_surface(verts, torch.as_tensor(f), 1000, seed=torch.tensor(1 + 2**31))[0]
+    assert torch.equal(a, d)
     with pytest.raises(InvalidParameterError, match="positive"):
         K.sample_surface(verts, torch.as_tensor(f), 0, seed=1)
+    with pytest.raises(InvalidParameterError, match="expected one integer"):
+        K.sample_surface(verts, torch.as_tensor(f), 10, seed=torch.tensor([1.0]))
 
 
 @pytest.mark.parametrize("seed", SEEDS)
