@@ -154,6 +154,33 @@ def test_tube_measurements_are_its_geometry(body, body_bvh):
     assert m.measure(torch.as_tensor(wider))["flare"].item() == pytest.approx(perimeter(wider[hem]) / perimeter(g.vertices[hem]))
 
 
+def test_ease_is_libigls_mean_signed_distance_of_the_band_samples(body, body_bvh):
+    """The ease, computed on the device with a sample mask (no read-back), against libigl's signed
+    distance of the same samples, selected on the host; a tube below the band has none."""
+    import igl
+
+    from tailor_warp.fit.measure import EASE_SAMPLES
+    from tailor_warp.fit.targets import Target, ease_band
+    from tailor_warp.kernels import sample_surface
+
+    g = skirt(body)
+    m = GarmentMeasures(g, body, body_bvh)
+    v = torch.as_tensor(g.vertices)
+    ease, count = m.ease(v, seed=4)
+    points = sample_surface(v, torch.as_tensor(g.faces), EASE_SAMPLES, seed=4)[0].numpy()
+    low, high, half_width = ease_band(body, "lower")
+    band = points[(points[:, 1] > low) & (points[:, 1] < high) & (np.abs(points[:, 0]) < half_width)]
+    distance = igl.signed_distance(band, body.vertices, body.faces, sign_type=igl.SIGNED_DISTANCE_TYPE_PSEUDONORMAL)[0]
+    assert int(count) == len(band) > 100
+    assert float(ease) == pytest.approx(distance.mean(), abs=2e-6)  # float32 closest points
+    knee = body.measurements["knee_height"] + float(body.vertices[:, 1].min())
+    short = tube(knee + 0.1, knee, (0.1, 0.1), (0.1, 0.1))
+    below = GarmentMeasures(short, body, body_bvh)
+    assert "ease" not in below.measure(torch.as_tensor(short.vertices))
+    error = below.errors(torch.as_tensor(short.vertices), [Target("ease", 0.02, "test")])["ease"]
+    assert float(error) == 0.0  # no samples in the band: no pull, and no host read to find out
+
+
 def test_measure_loss_gradient_matches_finite_differences(body, body_bvh):
     g = skirt(body)
     m = GarmentMeasures(g, body, body_bvh)
@@ -273,6 +300,21 @@ def test_cpu_fit_runs_torch_on_one_thread_and_restores_the_setting(body):
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(before)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_graph_fit_replays_the_eager_iterations(body):
+    """The fit replayed from one CUDA graph ends where the same iterations launched one by one end
+    (atomic float sums on the GPU differ in the last bit, so within 0.05 mm, not bitwise)."""
+    spec = GarmentSpec(category="lower", template="tube", fit={"length": "knee", "ease": "loose"})
+    fits = {graph: fit_garment(skirt(body), body, spec, settings=FitSettings(iterations=30, device="cuda:0", cuda_graph=graph))
+            for graph in (True, False)}
+    assert fits[True][1].cuda_graph and not fits[False][1].cuda_graph
+    moved = np.abs(fits[False][0].vertices - skirt(body).vertices).max()
+    assert moved > 1e-3  # 30 iterations did change the garment
+    assert np.abs(fits[True][0].vertices - fits[False][0].vertices).max() < 5e-5
+    for name, loss in fits[False][1].final_losses.items():
+        assert fits[True][1].final_losses[name] == pytest.approx(loss, rel=1e-3, abs=1e-6), name
 
 
 def test_samples_default_to_the_papers_on_cuda_and_fewer_on_the_cpu():

@@ -29,6 +29,7 @@ import torch
 from tailor_warp.devices import resolve_device
 from tailor_warp.errors import CheckFailedError, InvalidMeshError, InvalidParameterError, unknown_name_error
 from tailor_warp.fit.cylinders import blocking_cylinders
+from tailor_warp.fit.graph import graph_steps
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance
 from tailor_warp.fit.report import (
     FitReport,
@@ -50,6 +51,7 @@ from tailor_warp.kernels import (
     cylinders,
     jacobians_from_vertices,
     laplacian_loss,
+    mirror_grid,
     normal_consistency_loss,
     poisson_system,
     sample_surface,
@@ -69,9 +71,14 @@ DIVERGENCE_CHECK_EVERY = 25
 
 
 class Guidance(Protocol):
-    """What drives the shape: a loss of the normalized vertices at one iteration."""
+    """What drives the shape: a loss of the normalized vertices at one iteration.
 
-    def loss(self, vertices: torch.Tensor, faces: torch.Tensor, iteration: int, iterations: int) -> torch.Tensor: ...
+    A guidance whose ``capturable`` attribute is true can be captured in a CUDA graph
+    (:mod:`tailor_warp.fit.graph`) and is then given ``iteration`` as a 0-d int64 device tensor;
+    any other is called with an int, iteration by iteration.
+    """
+
+    def loss(self, vertices: torch.Tensor, faces: torch.Tensor, iteration: int | torch.Tensor, iterations: int) -> torch.Tensor: ...
 
 
 def normalization(vertices: np.ndarray) -> tuple[np.ndarray, float]:
@@ -108,8 +115,8 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     template = np.asarray(garment.vertices, dtype=np.float64)
     center, scale = normalization(template)
     body_mesh_m = body_mesh(body.vertices, body.faces, device=device)
-    measures = GarmentMeasures(garment, body, body_mesh_m)
-    before = {k: float(v) for k, v in measures.measure(torch.as_tensor(template), seed=settings.seed).items()}
+    measures = GarmentMeasures(garment, body, body_mesh_m, device=device)
+    before = {k: float(v) for k, v in measures.measure(torch.as_tensor(template, device=device), seed=settings.seed).items()}
     targets = resolve_targets(garment_spec.fit, body, before, garment.design, as_modelled=not garment.design)
     if isinstance(guidance, str):
         if guidance != "measure":
@@ -133,7 +140,9 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     # The Poisson solve keeps the garment's centroid, so without a free translation a longer hem
     # would have to push the waistband up by half the change (and a skirt's waist into L_blk).
     translation = torch.zeros(3, dtype=torch.float32, device=device, requires_grad=settings.free_translation)
-    optimizer = torch.optim.Adam([jacobians, translation] if settings.free_translation else [jacobians], lr=settings.lr)
+    captured = settings.cuda_graph and device.startswith("cuda") and system.capturable and getattr(guide, "capturable", False)
+    optimizer = torch.optim.Adam([jacobians, translation] if settings.free_translation else [jacobians], lr=settings.lr,
+                                 capturable=captured)
     symmetric = garment_spec.symmetric_geometry
     # the vertex Chamfer is exact only on a mesh that is its own mirror image (every vertex has a partner)
     mirror_vertices = settings.symmetry == "vertices" and bool((np.asarray(garment.mirror) >= 0).all())
@@ -141,48 +150,57 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     # box (it spans [-1, 1]) with room for the fit to grow it by half
     extent = np.abs(normalized).max(0)
     symmetry_box = 1.5 * np.stack([-extent, extent])
+    grid = mirror_grid(device) if symmetric else None  # rebuilt in place each iteration, as a CUDA graph needs
 
-    terms: dict[str, torch.Tensor] = {}
+    def step(it: int | torch.Tensor) -> dict[str, torch.Tensor]:
+        """One iteration: the losses at the current Jacobians, then an Adam step; returns the
+        weighted terms and their sum."""
+        v = vertices_from_jacobians(system, jacobians) + translation
+        points, _, _ = sample_surface(v, faces, settings.samples, seed=settings.seed * 1_000_003 + it)
+        terms = {
+            "guidance": weight * guide.loss(v, faces, it, settings.iterations),
+            "coll": settings.lambda_coll * collision_loss(points, body_n, eps=settings.eps),
+            "blk": settings.lambda_blk * blocking_loss(points, blockers),
+            "lap": settings.lambda_lap * laplacian_loss(v, topology, kind=settings.laplacian),
+            "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
+            "angle": settings.lambda_angle * angle_barrier_loss(v, topology, settings.angle_barrier_deg),
+        }
+        if symmetric:
+            terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points, bounds=symmetry_box, grid=grid)
+        loss = sum(terms.values())
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        return {"loss": loss.detach(), **{k: t.detach() for k, t in terms.items()}}
+
+    steps = graph_steps(step, settings.iterations, device) if captured else map(step, range(settings.iterations))
+    outputs: dict[str, torch.Tensor] = {}
     cpu_threads = 1 if device == "cpu" else None
+    looping = time.perf_counter()
     with progress_bar(f"fitting {garment.name}", settings.iterations, progress) as advance, _torch_threads(cpu_threads):
-        for it in range(settings.iterations):
-            v = vertices_from_jacobians(system, jacobians) + translation
-            points, _, _ = sample_surface(v, faces, settings.samples, seed=settings.seed * 1_000_003 + it)
-            terms = {
-                "guidance": weight * guide.loss(v, faces, it, settings.iterations),
-                "coll": settings.lambda_coll * collision_loss(points, body_n, eps=settings.eps),
-                "blk": settings.lambda_blk * blocking_loss(points, blockers),
-                "lap": settings.lambda_lap * laplacian_loss(v, topology, kind=settings.laplacian),
-                "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
-                "angle": settings.lambda_angle * angle_barrier_loss(v, topology, settings.angle_barrier_deg),
-            }
-            if symmetric:
-                terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points, bounds=symmetry_box)
-            loss = sum(terms.values())
+        for it, outputs in enumerate(steps):
             # Reading the loss waits for the device, which on CUDA would stall every iteration's
             # launches; look every DIVERGENCE_CHECK_EVERY iterations (the first one included).
             checked = it % DIVERGENCE_CHECK_EVERY == 0 or it == settings.iterations - 1
-            if checked and not torch.isfinite(loss):
+            if checked and not torch.isfinite(outputs["loss"]):
                 # a failed check (exit 3), not bad input: the garment and spec were valid, the fit did not hold
-                raise CheckFailedError(f"fit of {garment.name!r} diverged by iteration {it} (loss {loss.item()}): "
+                raise CheckFailedError(f"fit of {garment.name!r} diverged by iteration {it} (loss {outputs['loss'].item()}): "
                                        "check the garment is roughly aligned with the body")
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
             advance()
         with torch.no_grad():
             fitted_n = (vertices_from_jacobians(system, jacobians) + translation).double().cpu().numpy()
+    iterations_seconds = time.perf_counter() - looping
 
     fitted = fitted_n * scale + center
     result = dataclasses.replace(garment, vertices=fitted)
     seconds = time.perf_counter() - started
     report = _report(garment, result, body, (ends, directions, radii), targets, symmetric, guidance_name, settings,
-                     seconds, {k: float(t.detach()) for k, t in terms.items()})
+                     (seconds, iterations_seconds), {k: float(t) for k, t in outputs.items() if k != "loss"}, captured)
     return result, report
 
 
 def _report(garment: Garment, fitted: Garment, body: Body, blockers, targets, symmetric: bool, guidance: str,
-            settings: FitSettings, seconds: float, losses: dict[str, float]) -> FitReport:
+            settings: FitSettings, seconds: tuple[float, float], losses: dict[str, float], cuda_graph: bool) -> FitReport:
     """The report of a fit, every figure measured by :mod:`tailor_warp.fit.verdict` and
     :mod:`tailor_warp.fit.report`, not by the losses."""
     rng = np.random.default_rng(settings.seed + 1)
@@ -197,7 +215,7 @@ def _report(garment: Garment, fitted: Garment, body: Body, blockers, targets, sy
                             m.spread_cm if m else None, dict(m.parts) if m else {}) for t, m in measured.values()]
     return FitReport(
         template=garment.template, guidance=guidance, vertices=len(garment.vertices), faces=len(garment.faces),
-        iterations=settings.iterations, seconds=seconds, samples=settings.samples,
+        iterations=settings.iterations, seconds=seconds[0], samples=settings.samples,
         penetration_share=float((depth_after > PENETRATION_DEPTH).mean()),
         penetration_max_mm=float(max(depth_after.max(), 0.0) * 1000.0),
         penetration_share_before=float((depth_before > PENETRATION_DEPTH).mean()),
@@ -209,6 +227,8 @@ def _report(garment: Garment, fitted: Garment, body: Body, blockers, targets, sy
         flipped_faces=flipped,
         folded_faces_before=int(folded_faces(garment.vertices, garment.faces).sum()),
         folded_faces_after=int(folded_faces(fitted.vertices, fitted.faces).sum()),
+        cuda_graph=cuda_graph,
+        iterations_seconds=seconds[1],
         targets=results,
         final_losses=losses,
         checks=fit_checks(fitted, depth_after, measured, flipped, symmetric),

@@ -62,6 +62,8 @@ class FitReport:
     flipped_faces: int  # folded over a neighbour by the fit
     folded_faces_before: int
     folded_faces_after: int
+    cuda_graph: bool = False  # the iterations replayed one captured CUDA graph (tailor_warp.fit.graph)
+    iterations_seconds: float = 0.0  # of ``seconds``, the iterations alone (no setup, no report)
     targets: list[TargetResult] = field(default_factory=list)
     final_losses: dict[str, float] = field(default_factory=dict)
     checks: list[Check] = field(default_factory=list)

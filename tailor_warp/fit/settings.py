@@ -49,6 +49,9 @@ class FitSettings:
     short of 15.
     ``lambda_guidance`` scales the guidance loss; None means 1 for ISM (Eq. 1 has no weight) and
     ``MEASURE_WEIGHT`` for measurement targets.
+    ``cuda_graph`` replays the iterations from one captured CUDA graph on CUDA when every part of
+    an iteration can be captured (:mod:`tailor_warp.fit.graph`); off, or on the CPU, every
+    iteration launches its kernels one by one.
     """
 
     iterations: int = 600
@@ -68,6 +71,7 @@ class FitSettings:
     free_translation: bool = True
     seed: int = 0
     device: str | None = None
+    cuda_graph: bool = True
 
     def samples_on(self, device: str) -> int:
         """Surface samples per iteration on ``device``: ``samples``, or the device's default."""
