@@ -4,6 +4,7 @@
 #   install  reassemble the wheel pieces carried into .dev/recv and install them into .dev/site
 #   retail   reinstall our wheel from .dev/gpu after a code change (carry .dev/gpu again)
 #   tests    the device-parametrized kernel and drape tests on cuda:0
+#   fitgraph the CUDA-graph fit's tests, then bench fit replayed from the graph and with --eager
 #   njf sim vbd fit ncu   the benchmarks (ncu: DRAM bytes and kernel time of one 40k-vertex NJF step)
 #   generate the whole pipeline on CUDA, twice (the first compiles the kernels); pack.sh --all
 #   warm, batch  Anny's model built there and the kernels compiled, then `tailor bench batch --generate`
@@ -25,6 +26,12 @@ install)
   python3 -c "import warp as wp, torch; wp.init(); print(wp.get_devices(), torch.cuda.get_device_name(), torch.__version__)" 2>&1 | tail -2 | tee -a $OUT/gpu.txt ;;
 retail)  # the project wheel again, after a code change
   python3 -m pip install -q --no-index --no-deps --no-compile --upgrade --target .dev/site .dev/gpu/*.whl 2>&1 | tail -2 ;;
+fitgraph)  # the fit replayed from one CUDA graph: its CUDA tests (body from the pickle), then bench fit graph vs --eager
+  REPO=$PWD; (cd /tmp && TAILOR_BODY_PICKLE=$REPO/.dev/gpu/body.pkl PYTHONPATH=$PYTHONPATH:$REPO/.dev/gpu timeout 300 python3 -m pytest \
+    $REPO/tests/test_kernels.py $REPO/tests/test_fit.py -k cuda -p pickled_body -q -p no:cacheprovider --rootdir=$REPO) 2>&1 | tail -60 | tee $OUT/fitgraph_tests.txt
+  for mode in "" --eager; do
+    timeout 150 python3 $R fit --device cuda $mode 2>&1 | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/fit.jsonl
+  done ;;
 tests)
   REPO=$PWD; (cd /tmp && timeout 300 python3 -m pytest $REPO/tests/test_kernels.py $REPO/tests/test_sim.py -k "cuda or relaxed" -q -p no:cacheprovider --rootdir=$REPO) 2>&1 | tail -25 | tee $OUT/tests.txt ;;
 njf)

@@ -7,7 +7,8 @@ CUDA, 5 000 on the CPU, see ``FitSettings.samples_on``). Timed: the whole of
 ``fit_garment`` (setup, factorization, iterations, the report), after one untimed 2-iteration fit
 that compiles the Warp kernels. On the CPU the fit itself runs torch on one thread, like Warp's
 CPU backend. ``seconds_per_iteration`` divides the whole time by the
-iteration count, so it includes the setup.
+iteration count, so it includes the setup; ``iterations_seconds`` is the iterations alone. On CUDA
+the iterations replay one captured CUDA graph (``cuda_graph``) unless ``--eager``.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--iterations", type=int, default=600, help="iterations (default: %(default)s)")
     parser.add_argument("--samples", type=int, help="surface samples per iteration (default: 50000 on CUDA, 5000 on the CPU)")
     parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA when available)")
+    parser.add_argument("--eager", action="store_true", help="launch every iteration's kernels one by one (no CUDA graph)")
 
 
 def measure(args: argparse.Namespace) -> dict:
@@ -39,7 +41,8 @@ def measure(args: argparse.Namespace) -> dict:
         fit["sleeve"] = "elbow"
     spec = GarmentSpec(category=garment.category, template=garment.template, fit=fit)
     fit_garment(garment, body, spec, settings=FitSettings(iterations=2, samples=1000, device=device))  # compile
-    _, report = fit_garment(garment, body, spec, settings=FitSettings(iterations=args.iterations, samples=args.samples, device=device))
+    settings = FitSettings(iterations=args.iterations, samples=args.samples, device=device, cuda_graph=not args.eager)
+    _, report = fit_garment(garment, body, spec, settings=settings)
     return {
         "template": garment.template,
         "vertices": len(garment.vertices),
@@ -47,6 +50,8 @@ def measure(args: argparse.Namespace) -> dict:
         "samples": report.samples,
         "seconds": round(report.seconds, 3),
         "seconds_per_iteration": round(report.seconds / max(report.iterations, 1), 4),
+        "iterations_seconds": round(report.iterations_seconds, 3),
+        "cuda_graph": report.cuda_graph,
         "device": device,
         "penetration_share": report.penetration_share,
         "max_target_error_cm": round(max((t.error_cm for t in report.targets), default=0.0), 3),

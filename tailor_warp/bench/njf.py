@@ -10,7 +10,7 @@ The reference (:mod:`tailor_warp.bench.njf_reference`) is the same step in torch
 device: on the CPU with a KD-tree (scipy's cKDTree) for the Chamfer neighbours and libigl's AABB
 tree, built once per body, for the closest points; on CUDA with chunked brute-force neighbours and
 a certified candidate prefilter for the closest points, both in torch on the GPU. Both sides share
-the prefactored cholespy solve. Fairness: same samples count, terms, weights and optimizer, warm-up
+the same prefactored Poisson solve (cholespy on the CPU, the dense inverse on CUDA). Fairness: same samples count, terms, weights and optimizer, warm-up
 steps excluded (kernel compilation, first factor use), one thread for torch, libigl, scipy and Warp
 (Warp's CPU backend is single-threaded), medians over the timed steps.
 
@@ -115,7 +115,7 @@ def measure(args: argparse.Namespace) -> list[dict]:
     if unknown or not terms:
         raise unknown_name_error("loss term", (unknown or [""])[0], WEIGHTS)
     if args.solvers:
-        return [_time_solvers(n) for n in sizes]
+        return [_time_solvers(n, device) for n in sizes]
     bv, bf = body()
     rows = []
     for n in sizes:
@@ -151,6 +151,8 @@ class WarpStep:
         self.template = torch.as_tensor(gv, dtype=torch.float32, device=device)
         extent = np.abs(gv).max(0)
         self.box = 1.5 * np.stack([-extent, extent])  # as the fit does: no read-back of the points per step
+        self.grid = K.mirror_grid(device)  # as the fit does: one hash grid, rebuilt each step
+        self.capturable = self.system.capturable
 
     def initial_jacobians(self):
         return self.K.jacobians_from_vertices(self.system, self.template)
@@ -166,7 +168,7 @@ class WarpStep:
         return {
             "collision": lambda: K.collision_loss(points, self.body, self.eps),
             "blocking": lambda: K.blocking_loss(points, self.cylinders),
-            "symmetry": lambda: K.symmetry_loss(points, bounds=self.box),
+            "symmetry": lambda: K.symmetry_loss(points, bounds=self.box, grid=self.grid),
             "laplacian": lambda: K.laplacian_loss(v, self.topology, "uniform"),
             "normal": lambda: K.normal_consistency_loss(v, self.topology),
         }
@@ -245,7 +247,39 @@ def time_side(side, samples: int, terms: list[str], warmup: int, steps: int) -> 
     out |= {"step_ms": round(float(np.median(wall)), 3), "cpu_ms": round(float(np.median(cpu)), 3)}
     if cuda:
         out |= _kernel_figures(lambda: run_step(side, jac, optimizer, samples, terms, seed=warmup + 2 * steps), out["step_ms"])
+    if cuda and getattr(side, "capturable", False):
+        out |= _graph_figures(side, samples, terms, steps)
     return out
+
+
+def _graph_figures(side, samples: int, terms: list[str], steps: int) -> dict:
+    """The same step replayed from a CUDA graph, as the fit runs it (:mod:`tailor_warp.fit.graph`):
+    ``graph_step_ms`` (median wall time of one replay) and ``graph_kernel_ms``, ``graph_kernels`` and
+    ``graph_kernel_share`` of one replay."""
+    import torch
+
+    from tailor_warp.fit.graph import WARMUP_ITERATIONS, graph_steps
+
+    jac = side.initial_jacobians().detach().clone().requires_grad_()
+    optimizer = torch.optim.Adam([jac], lr=LR, capturable=True)
+
+    def step(counter):
+        run_step(side, jac, optimizer, samples, terms, seed=counter)
+        return {}
+
+    replays = graph_steps(step, WARMUP_ITERATIONS + steps + 1, str(side.template.device))
+    for _ in range(WARMUP_ITERATIONS):
+        next(replays)
+    wall = []
+    for _ in range(steps):
+        torch.cuda.synchronize()
+        start = time.perf_counter()
+        next(replays)
+        torch.cuda.synchronize()
+        wall.append(1000.0 * (time.perf_counter() - start))
+    step_ms = float(np.median(wall))
+    kernels = _kernel_figures(lambda: next(replays), step_ms)
+    return {"graph_step_ms": round(step_ms, 3), **{f"graph_{k}": v for k, v in kernels.items()}}
 
 
 def _kernel_figures(step, step_ms: float) -> dict:
@@ -266,20 +300,23 @@ def _kernel_figures(step, step_ms: float) -> dict:
     kernel_ms = sum(float(e.get("dur", 0.0)) for e in kernels) / 1000.0
     return {"kernel_ms": round(kernel_ms, 3), "kernels": len(kernels), "kernel_share": round(kernel_ms / step_ms, 3) if step_ms > 0 else None}
 
-def _time_solvers(n_vertices: int) -> dict:
-    """Factor and solve times of the Poisson candidates on the skirt of ``n_vertices``, on the CPU.
+def _time_solvers(n_vertices: int, device: str) -> dict:
+    """Factor and solve times of the Poisson candidates on the skirt of ``n_vertices``.
 
     Each solves the 3 right-hand sides of the next iteration (the current ones perturbed as one
     Adam step would); ``*_error`` is the largest vertex error against cholespy's float64 solve,
-    relative to the garment's size. CG is scipy's, Jacobi-preconditioned, warm-started from the
-    current iteration's solution, to a relative residual of ``CG_TOLERANCE``, on meshes of up to
-    ``CG_MAX_VERTICES``.
+    relative to the garment's size. On ``device``: cholespy's float64 and float32 factors and the
+    dense inverse in float64 and float32 (up to ``DENSE_SOLVE_MAX_VERTICES``, see
+    ``kernels/njf.py``); on the CPU also SuperLU and CG, scipy's, Jacobi-preconditioned,
+    warm-started from the current iteration's solution, to a relative residual of
+    ``CG_TOLERANCE``, on meshes of up to ``CG_MAX_VERTICES``.
     """
     import cholespy
     import scipy.sparse.linalg as spla
     import torch
 
     from tailor_warp.kernels import njf_operators
+    from tailor_warp.kernels.njf import DENSE_SOLVE_MAX_VERTICES, _dense_inverse
 
     gv, gf = skirt(n_vertices)
     ops = njf_operators(gv, gf)
@@ -289,20 +326,35 @@ def _time_solvers(n_vertices: int) -> dict:
     b = a @ (gv[ops.free] + rng.normal(scale=0.01, size=(n, 3)))
     b_next = b + 0.002 * np.abs(b).mean() * rng.normal(size=b.shape)
     size = float(np.ptp(gv, axis=0).max())
-    row: dict = {"vertices": len(gv)}
-    rows, cols = torch.as_tensor(a.row, dtype=torch.int32), torch.as_tensor(a.col, dtype=torch.int32)
+    row: dict = {"vertices": len(gv), "device": device}
+    tdev = torch.device(device)
+    rows, cols = (torch.as_tensor(x, dtype=torch.int32, device=tdev) for x in (a.row, a.col))
 
     exact = None
     for name, solver, dtype in (("cholespy", cholespy.CholeskySolverD, torch.float64), ("cholespy_f32", cholespy.CholeskySolverF, torch.float32)):
         start = time.perf_counter()
-        chol = solver(n, rows, cols, torch.as_tensor(a.data, dtype=dtype), cholespy.MatrixType.COO)
+        chol = solver(n, rows, cols, torch.as_tensor(a.data, dtype=dtype, device=tdev), cholespy.MatrixType.COO)
         row[f"{name}_factor_ms"] = 1000 * (time.perf_counter() - start)
-        bt, xt = torch.as_tensor(b_next, dtype=dtype), torch.empty(n, 3, dtype=dtype)
-        row[f"{name}_solve_ms"] = _best_ms(lambda chol=chol, bt=bt, xt=xt: chol.solve(bt, xt))
+        bt, xt = torch.as_tensor(b_next, dtype=dtype, device=tdev), torch.empty(n, 3, dtype=dtype, device=tdev)
+        row[f"{name}_solve_ms"] = _best_ms(lambda chol=chol, bt=bt, xt=xt: chol.solve(bt, xt), cuda=tdev.type == "cuda")
         if exact is None:
-            exact = xt.double().numpy().copy()
+            exact = xt.double().cpu().numpy().copy()
         else:
-            row[f"{name}_error"] = float(np.abs(xt.double().numpy() - exact).max() / size)
+            row[f"{name}_error"] = float(np.abs(xt.double().cpu().numpy() - exact).max() / size)
+    if n <= DENSE_SOLVE_MAX_VERTICES:
+        start = time.perf_counter()
+        inverse = _dense_inverse(a, tdev)
+        if tdev.type == "cuda":
+            torch.cuda.synchronize()
+        row["dense_factor_ms"] = 1000 * (time.perf_counter() - start)
+        for name, dtype in (("dense", torch.float64), ("dense_f32", torch.float32)):
+            m, bt = inverse.to(dtype), torch.as_tensor(b_next, dtype=dtype, device=tdev)
+            row[f"{name}_solve_ms"] = _best_ms(lambda m=m, bt=bt: m @ bt, cuda=tdev.type == "cuda")
+            row[f"{name}_error"] = float(np.abs((m @ bt).double().cpu().numpy() - exact).max() / size)
+            del m
+        del inverse
+    if tdev.type != "cpu":
+        return row
 
     start = time.perf_counter()
     lu = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")  # a symmetric ordering for a symmetric matrix
@@ -331,10 +383,14 @@ def _time_solvers(n_vertices: int) -> dict:
     return row
 
 
-def _best_ms(fn, repeats: int = 3) -> float:
+def _best_ms(fn, repeats: int = 3, cuda: bool = False) -> float:
+    import torch
+
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
+        if cuda:
+            torch.cuda.synchronize()
         times.append(time.perf_counter() - start)
     return 1000 * min(times)

@@ -5,8 +5,9 @@ torch autograd with every nearest neighbour and closest point held fixed (exact,
 kernels: the closest point's own motion is orthogonal to the distance gradient):
 
 - NJF: G from ``igl.grad`` (rows reordered per face, as NJF does) and ``G^T diag(A)`` as torch
-  sparse matrices; the solve is the Poisson system's own prefactored cholespy factor, built once
-  and wrapped as an autograd function (the backward is one more solve with the same factor).
+  sparse matrices; the solve is the Poisson system's own, built once, the one the Warp side uses
+  (cholespy's factor on the CPU, the dense inverse on CUDA: ``kernels/njf.py``), wrapped as an
+  autograd function (the backward is one more solve with the same factor).
 - Sampling: ``torch.multinomial`` over the face areas, uniform barycentrics.
 - L_coll: closest body points, then ``relu(eps - d)`` with d signed by the angle-weighted
   pseudo-normal of the closest feature (face, edge or vertex), the rule of libigl's
