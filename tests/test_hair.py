@@ -200,16 +200,19 @@ def test_hair_layer_validates_and_follows_the_basis_curves_rules(avatar_with_hai
         assert (curves.GetTypeAttr().Get(), curves.GetBasisAttr().Get(), curves.GetWrapAttr().Get()) == ("cubic", "catmullRom", "pinned")
         points = np.asarray(curves.GetPointsAttr().Get())
         counts = np.asarray(curves.GetCurveVertexCountsAttr().Get())
-        widths = np.asarray(curves.GetWidthsAttr().Get()).reshape(len(counts), -1)
+        widths = np.split(np.asarray(curves.GetWidthsAttr().Get()), np.cumsum(counts)[:-1])
         assert curves.GetWidthsInterpolation() == "vertex" and counts.sum() == len(points)
-        assert (np.diff(widths, axis=1) < 0).all() and 50e-6 < widths[0, 0] < 100e-6
+        assert (counts >= 2).all() and counts.max() <= groom.points_per_strand  # simplified strands: counts vary
+        assert all((np.diff(w) < 0).all() for w in widths) and all(50e-6 < w[0] < 100e-6 for w in widths)
         extent = np.asarray(curves.GetExtentAttr().Get())
         assert (points >= extent[0] - 1e-6).all() and (points <= extent[1] + 1e-6).all()
         assert curves.GetPurposeAttr().Get() == ("guide" if groom.name == "ScalpGuides" else "render")
         primvars = UsdGeom.PrimvarsAPI(curves)
-        for name in ("displayColor", "melanin", "melanin_redness"):
+        for name in ("melanin", "melanin_redness"):
             primvar = primvars.GetPrimvar(name)
             assert primvar.GetInterpolation() == "uniform" and len(primvar.Get()) == len(counts)
+        color = primvars.GetPrimvar("displayColor")
+        assert color.GetInterpolation() == "constant" and np.allclose(color.Get()[0], groom.color_rgb)
         binding = UsdSkel.BindingAPI(curves.GetPrim())
         assert binding.GetInheritedSkeleton().GetPath() == SKELETON_PATH  # bound on /Avatar, inherited
         assert binding.GetJointIndicesPrimvar().GetInterpolation() == "constant"
@@ -305,6 +308,19 @@ def test_hair_spec_round_trips_through_the_layer(body, avatar_with_hair, long_ha
 
     back = read_hair(avatar_with_hair)
     assert dataclasses.asdict(back.spec) == dataclasses.asdict(long_hair_on_shirt.spec)
+    from scipy.spatial import cKDTree
+    from test_hair_simplify import SPACING_M, dense_curve
+
+    from tailor_warp.hair.simplify import tolerance_for
+
+    stage = Usd.Stage.Open(str(avatar_with_hair))
+    stored = sum(len(UsdGeom.BasisCurves(p).GetPointsAttr().Get()) for p in stage.GetPrimAtPath(HAIR_PATH).GetChildren())
+    assert stored < 0.95 * sum(g.points.shape[0] * g.points.shape[1] for g in long_hair_on_shirt.grooms)
     for ours, theirs in zip(long_hair_on_shirt.grooms, back.grooms):
-        assert ours.name == theirs.name
-        np.testing.assert_allclose(ours.points, theirs.points)
+        assert ours.name == theirs.name and theirs.points.shape == ours.points.shape
+        np.testing.assert_array_equal(theirs.points[:, [0, -1]], ours.points[:, [0, -1]])  # roots and tips exact
+        np.testing.assert_allclose(theirs.widths, ours.widths, rtol=1e-6)
+        # read back on the grown curve: within the simplification tolerance (sampled strands)
+        for k in range(0, ours.strands, max(1, ours.strands // 40)):
+            grown = dense_curve(ours.points[k].astype(np.float64))
+            assert cKDTree(grown).query(theirs.points[k])[0].max() <= tolerance_for(ours.region) + SPACING_M

@@ -6,10 +6,12 @@ Layout, under the same ``/Avatar`` SkelRoot as the body:
   colour, density, seed), so what the prompt asked for is readable from the file.
 - ``/Avatar/Hair/<groom>``: one ``UsdGeom.BasisCurves`` per groom (``Scalp``, ``ScalpGuides``,
   ``Eyebrows``, ``FacialHair``): cubic catmull-Rom, ``pinned`` so each curve starts at its root on
-  the skin and ends at its tip; vertex ``widths`` tapering root to tip (tubes: no normals);
-  ``extent``; ``primvars:displayColor`` and ``primvars:melanin`` / ``primvars:melanin_redness``
-  per curve (uniform), the inputs hair shaders take; ``purpose`` render for strands and guide for
-  guides. Each groom is rigidly bound to the head joint (UsdSkel.BindingAPI: constant joint index
+  the skin and ends at its tip, each strand with as few control points as keep its curve within
+  ``tailor:simplifyTolerance`` metres of the grown one (``tailor_warp.hair.simplify``; the grown
+  count is ``tailor:pointsPerStrand``, so ``curveVertexCounts`` varies); vertex ``widths``
+  tapering root to tip (tubes: no normals); ``extent``; ``primvars:displayColor`` (constant: a
+  groom has one colour) and ``primvars:melanin`` / ``primvars:melanin_redness`` per curve
+  (uniform), the inputs hair shaders take; ``purpose`` render for strands and guide for guides. Each groom is rigidly bound to the head joint (UsdSkel.BindingAPI: constant joint index
   and weight 1, identity ``geomBindTransform``; ``skel:skeleton`` is inherited from ``/Avatar``),
   so posing the skeleton carries the hair with the head.
 
@@ -28,6 +30,7 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from tailor_warp.errors import InputFileError
+from tailor_warp.hair.simplify import resampled, simplified, tolerance_for
 from tailor_warp.spec import HairSpec
 from tailor_warp.types import Body, Groom, Hair
 from tailor_warp.usd.garment import BODY_STEM
@@ -74,13 +77,15 @@ def _author_spec(prim: Usd.Prim, hair: Hair) -> None:
 
 def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int) -> UsdGeom.BasisCurves:
     curves = UsdGeom.BasisCurves.Define(stage, f"{HAIR_PATH}/{groom.name}")
-    strands, count = groom.points.shape[:2]
-    points = np.ascontiguousarray(groom.points.reshape(-1, 3), dtype=np.float32)
-    widths = np.ascontiguousarray(np.tile(groom.widths, strands), dtype=np.float32)
+    count = groom.points.shape[1]
+    tolerance = tolerance_for(groom.region)
+    counts, points, widths = simplified(groom.points, groom.widths, tolerance)
+    points = np.ascontiguousarray(points, dtype=np.float32)
+    widths = np.ascontiguousarray(widths, dtype=np.float32)
     curves.CreateTypeAttr(UsdGeom.Tokens.cubic)
     curves.CreateBasisAttr(UsdGeom.Tokens.catmullRom)
     curves.CreateWrapAttr(UsdGeom.Tokens.pinned)
-    curves.CreateCurveVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(strands, count, dtype=np.int32)))
+    curves.CreateCurveVertexCountsAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(counts, dtype=np.int32)))
     curves.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(points))
     curves.CreateWidthsAttr(Vt.FloatArray.FromNumpy(widths))
     curves.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
@@ -88,8 +93,7 @@ def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int) -> UsdGeom.
     curves.CreateExtentAttr(extent)
     curves.CreatePurposeAttr(UsdGeom.Tokens.guide if groom.purpose == "guide" else UsdGeom.Tokens.render)
     primvars = UsdGeom.PrimvarsAPI(curves)
-    color = np.broadcast_to(np.asarray(groom.color_rgb, dtype=np.float32), (strands, 3))
-    curves.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform).Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(color)))
+    curves.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(*groom.color_rgb)]))
     primvars.CreatePrimvar("melanin", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.uniform).Set(
         Vt.FloatArray.FromNumpy(np.ascontiguousarray(groom.melanin, dtype=np.float32)))
     primvars.CreatePrimvar("melanin_redness", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.uniform).Set(
@@ -103,6 +107,8 @@ def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int) -> UsdGeom.
     prim.CreateAttribute("tailor:rootFaces", Sdf.ValueTypeNames.IntArray, custom=True).Set(
         Vt.IntArray.FromNumpy(np.ascontiguousarray(groom.root_faces, dtype=np.int32)))
     prim.CreateAttribute("tailor:region", Sdf.ValueTypeNames.Token, custom=True).Set(groom.region)
+    prim.CreateAttribute("tailor:pointsPerStrand", Sdf.ValueTypeNames.Int, custom=True).Set(int(count))
+    prim.CreateAttribute("tailor:simplifyTolerance", Sdf.ValueTypeNames.Float, custom=True).Set(float(tolerance))
     prim.CreateAttribute("tailor:joint", Sdf.ValueTypeNames.Token, custom=True).Set(groom.joint)
     return curves
 
@@ -139,10 +145,20 @@ def read_hair(avatar_usda: Path | str) -> Hair | None:
         if not prim.IsA(UsdGeom.BasisCurves):
             continue
         curves = UsdGeom.BasisCurves(prim)
-        counts = np.asarray(curves.GetCurveVertexCountsAttr().Get())
-        if len(set(counts.tolist())) > 1:
-            raise InputFileError(f"USD file {str(avatar_usda)!r}: {prim.GetPath()} mixes curve lengths; regroom it with 'tailor hair'")
-        points = np.asarray(curves.GetPointsAttr().Get(), dtype=np.float32).reshape(len(counts), int(counts[0]), 3)
+        counts = np.asarray(curves.GetCurveVertexCountsAttr().Get(), dtype=np.int64)
+        flat = np.asarray(curves.GetPointsAttr().Get(), dtype=np.float32)
+        stored = np.asarray(curves.GetWidthsAttr().Get(), dtype=np.float32)
+        grown = prim.GetAttribute("tailor:pointsPerStrand")
+        if grown and grown.HasAuthoredValue():  # simplified: each strand back at its grown count, evenly spaced
+            count = int(grown.Get())
+            points = resampled(flat, counts, count).astype(np.float32)
+            widths = np.linspace(stored[0], stored[counts[0] - 1], count).astype(np.float32) if len(counts) else np.zeros(count, np.float32)
+        elif len(set(counts.tolist())) > 1:
+            raise InputFileError(f"USD file {str(avatar_usda)!r}: {prim.GetPath()} mixes curve lengths without "
+                                 "tailor:pointsPerStrand; regroom it with 'tailor hair'")
+        else:
+            points = flat.reshape(len(counts), int(counts[0]) if len(counts) else 0, 3)
+            widths = stored[: points.shape[1]]
         primvars = UsdGeom.PrimvarsAPI(curves)
         color = np.asarray(curves.GetDisplayColorPrimvar().Get(), dtype=np.float64)
         grooms.append(Groom(
@@ -150,7 +166,7 @@ def read_hair(avatar_usda: Path | str) -> Hair | None:
             points=points,
             lengths=np.asarray(get(prim, "lengths"), dtype=np.float32),
             root_faces=np.asarray(get(prim, "rootFaces"), dtype=np.int64),
-            widths=np.asarray(curves.GetWidthsAttr().Get(), dtype=np.float32)[: points.shape[1]],
+            widths=widths,
             color_rgb=tuple(float(c) for c in color[0]),
             melanin=np.asarray(primvars.GetPrimvar("melanin").Get(), dtype=np.float32),
             melanin_redness=np.asarray(primvars.GetPrimvar("melanin_redness").Get(), dtype=np.float32),

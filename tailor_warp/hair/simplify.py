@@ -1,0 +1,210 @@
+"""Strands written with as few Catmull-Rom control points as keep their curve within a tolerance.
+
+A groom grows every strand with one fixed count of points (16 a strand for the preview density,
+more for curls and guides), spaced evenly along the strand. Where a strand bends slowly (toward
+the tips, most of a guide) fewer control points draw the same curve, so ``hair.usdc`` stores each
+strand with its own count (``curveVertexCounts`` varies): the root and the tip always, and between
+them the points without which the pinned, uniform Catmull-Rom curve would leave ``tolerance`` of
+the curve through all the points (USD's ``pinned`` wrap: phantom points ``P[-1] = 2 P[0] - P[1]``
+and ``P[n] = 2 P[n-1] - P[n-2]``, the rule in UsdGeom's schema).
+
+The tolerance (``SCALP_TOLERANCE_M``, 0.5 mm) is about six strand widths (80 um at the root) and
+well under what a groom varies by on its own: children are frizzed and clumped by millimetres and
+wound into helices of 2.5 mm radius or more. It is also under the clearance the growth keeps from
+the skin and the garments (``groom.CHILD_CLEARANCE_M``, 1.2 mm), so a simplified scalp strand
+stays at least 0.7 mm out wherever the full one was pushed out. Face grooms keep only 0.4 mm
+(``groom.FACE_CLEARANCE_M``), so eyebrows and facial hair use half of it (``FACE_TOLERANCE_M``).
+The guides are simplified to the scalp tolerance too: a child blended from them moves by at most
+that much.
+
+How the distance is measured: both curves are sampled at four places a segment of the full strand,
+and each sample is held to 90 % of the tolerance (the peak may fall between two samples) in both
+directions: from the full curve to the simplified one and back. A sample's distance is taken to a
+point of the other curve found by one Gauss-Newton step from the corresponding parameter (the same
+place of the segment between the kept points around it), or to that parameter's point if nearer:
+always a point of the curve, so never less than the true closest distance. The corresponding
+point alone would not do: dropping a point stretches the parameter over a longer segment, which
+slides it along the curve by millimetres without the curve moving.
+
+Which points are dropped: each interior point is tried once, straightest bend first, strand by
+strand in parallel, and stays out when the curves still agree. Dropping a point changes the
+cubics from the second kept point before it to the second after; only those segments are
+compared (``WINDOW_SEGMENTS`` of them; the whole strand where the changed ones reach further).
+
+Widths are not re-fitted: the taper is linear in the point index, which is linear in arc length
+(the points are evenly spaced), so each kept point keeps its own width from the full strand's
+taper. They stay the handful of distinct values the crate file stores as a small table.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SCALP_TOLERANCE_M = 0.5e-3
+FACE_TOLERANCE_M = 0.2e-3
+SAMPLES_PER_SEGMENT = 4
+SAMPLING_MARGIN = 0.9  # samples are held to this share of the tolerance: the peak can fall between two
+WINDOW_SEGMENTS = 8  # a point is dropped only where the segments it changes span at most this many
+
+
+def tolerance_for(region: str) -> float:
+    """The simplification tolerance of a groom of ``region`` (``scalp``, ``brow`` or ``face``)."""
+    return SCALP_TOLERANCE_M if region == "scalp" else FACE_TOLERANCE_M
+
+
+def catmull_rom(points: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Pinned uniform Catmull-Rom curves through ``points`` (S, P, 3) at parameters in [0, P - 1]:
+    ``s`` (N,) for every curve alike, or (S, N) one row a curve; returns (S, N, 3)."""
+    p = np.asarray(points, dtype=np.float64)
+    ext = np.concatenate([2.0 * p[:, :1] - p[:, 1:2], p, 2.0 * p[:, -1:] - p[:, -2:-1]], axis=1)
+    s = np.broadcast_to(np.asarray(s, dtype=np.float64), (len(p), np.shape(s)[-1]))
+    seg = np.minimum(np.floor(s).astype(np.int64), p.shape[1] - 2)
+    rows = np.arange(len(p))[:, None]
+    return _blend(ext[rows, seg], ext[rows, seg + 1], ext[rows, seg + 2], ext[rows, seg + 3], (s - seg)[..., None])
+
+
+def _blend(p0, p1, p2, p3, t):
+    t2, t3 = t * t, t * t * t
+    return 0.5 * (2.0 * p1 + (p2 - p0) * t + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2 + (3.0 * (p1 - p2) + p3 - p0) * t3)
+
+
+def kept_points(points: np.ndarray, tolerance: float) -> np.ndarray:
+    """(S, P) bool: the control points each strand of ``points`` (S, P, 3) keeps within ``tolerance`` metres.
+
+    Interior points are tried one at a time, each strand in its own order (the straightest bend
+    first), and a point stays out when the curve without it is still within ``tolerance`` of the
+    full one.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    strands, count = p.shape[:2]
+    kept = np.ones((strands, count), dtype=bool)
+    if count <= 2 or strands == 0:
+        return kept
+    m = SAMPLES_PER_SEGMENT
+    grid = ((np.arange((count - 1) * m) + 0.5) / m).astype(np.float32)  # mid-samples: never on a point
+    s = np.broadcast_to(grid, (strands, len(grid)))
+    full = _Curves(p, kept)
+    on_full, along_full = full.at(s)
+    edge = np.diff(p, axis=1)
+    edge /= np.maximum(np.linalg.norm(edge, axis=2, keepdims=True), 1e-12)
+    bend = np.einsum("spd,spd->sp", edge[:, 1:], edge[:, :-1])  # cosine of the turn at each interior point
+    order = np.argsort(-bend, axis=1, kind="stable") + 1
+    rows = np.arange(strands)
+    index = np.arange(count)
+    width = min(count - 1, WINDOW_SEGMENTS)
+    local = np.arange(width * m)
+    for r in range(count - 2):
+        j = order[:, r]
+        trial = kept.copy()
+        trial[rows, j] = False
+        # the full segments whose cubic changes: from the second kept point before j to the second after
+        a = np.where(trial & (index < j[:, None]), index, 0).max(axis=1)
+        b = np.where(trial & (index > j[:, None]), index, count - 1).min(axis=1)
+        a2 = np.where(trial & (index < a[:, None]), index, 0).max(axis=1)
+        b2 = np.where(trial & (index > b[:, None]), index, count - 1).min(axis=1)
+        start = np.clip(a2, 0, count - 1 - width)
+        fine = _within(p, trial, full, on_full, along_full, s, start[:, None] * m + local, tolerance)
+        wide = np.flatnonzero(b2 - a2 > width)  # the changed segments overrun the window: compare whole strands
+        if len(wide):
+            every = np.broadcast_to(np.arange(s.shape[1]), (len(wide), s.shape[1]))
+            fine[wide] = _within(p[wide], trial[wide], _Curves(p[wide], np.ones_like(kept[wide])), on_full[wide],
+                                 along_full[wide], s[wide], every, tolerance)
+        kept[fine] = trial[fine]
+    return kept
+
+
+def _within(p, trial, full, on_full, along_full, s, sample, tolerance) -> np.ndarray:
+    """(S,) bool: whether the curves through the ``trial`` points agree with the ``full`` ones
+    within ``tolerance`` at the samples ``sample`` (S, N) of ``s``."""
+    rows = np.arange(len(p))[:, None]
+    curves = _Curves(p, trial)
+    here = s[rows, sample]
+    on_kept, along_kept = curves.at(here)
+    x, dx = on_full[rows, sample], along_full[rows, sample]
+    there = np.maximum(_closer(curves, x, here, on_kept, along_kept), _closer(full, on_kept, here, x, dx))
+    return there.max(axis=1) <= SAMPLING_MARGIN * tolerance
+
+
+class _Curves:
+    """Pinned uniform Catmull-Rom curves through the ``kept`` points of ``p`` (S, P, 3), as one
+    cubic per segment of the full strand (segments of a simplified curve that span several full
+    segments repeat their cubic), parametrised by the full strand's point index ``s``: a segment
+    between kept points ``a`` and ``b`` spans ``s`` in [a, b]."""
+
+    def __init__(self, p: np.ndarray, kept: np.ndarray) -> None:
+        strands, count = kept.shape
+        index = np.arange(count)
+        prev = np.maximum.accumulate(np.where(kept, index, -1), axis=1)
+        nxt = np.minimum.accumulate(np.where(kept, index, count)[:, ::-1], axis=1)[:, ::-1]
+        rows = np.arange(strands)[:, None]
+        a, b = prev[:, :-1], nxt[:, 1:]
+        pa, pb = p[rows, a], p[rows, b]
+        p0 = np.where((a > 0)[..., None], p[rows, prev[rows, np.maximum(a - 1, 0)]], 2.0 * pa - pb)
+        p3 = np.where((b < count - 1)[..., None], p[rows, nxt[rows, np.minimum(b + 1, count - 1)]], 2.0 * pb - pa)
+        self.count = count
+        # per full segment, flat: start, span and the cubic's 4 x 3 coefficients in one row of 14
+        coefficients = np.stack([pa, 0.5 * (pb - p0), 0.5 * (2.0 * p0 - 5.0 * pa + 4.0 * pb - p3),
+                                 0.5 * (3.0 * (pa - pb) + p3 - p0)], axis=2).reshape(strands * (count - 1), 12)
+        # float32 (0.1 um at a metre) halves the memory traffic that bounds the evaluation
+        self.table = np.concatenate([a.reshape(-1, 1), (b - a).reshape(-1, 1), coefficients], axis=1).astype(np.float32)
+
+    def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(points, derivatives d/ds) at ``s`` (S, N)."""
+        j = np.clip(np.floor(s).astype(np.int64), 0, self.count - 2)
+        row = np.take(self.table, (j + (self.count - 1) * np.arange(len(s))[:, None]).ravel(), axis=0)
+        span = row[:, 1:2]
+        t = (s.reshape(-1, 1) - row[:, :1]) / span
+        c0, c1, c2, c3 = row[:, 2:5], row[:, 5:8], row[:, 8:11], row[:, 11:14]
+        shape = (*s.shape, 3)
+        return ((c0 + t * (c1 + t * (c2 + t * c3))).reshape(shape),
+                ((c1 + t * (2.0 * c2 + 3.0 * t * c3)) / span).reshape(shape))
+
+
+def _closer(curves: _Curves, x: np.ndarray, s: np.ndarray, point: np.ndarray, along: np.ndarray) -> np.ndarray:
+    """(S, N) distances from ``x`` to ``curves``, given the curves' ``point`` and derivative
+    ``along`` at ``s``: the lesser of the distance to that point and to the point one Gauss-Newton
+    step toward the closest one. Both are points of the curve, so this is never less than the true
+    closest distance (an upper bound, what a tolerance needs); the step takes out the slip of a
+    corresponding point along the curve."""
+    offset = x - point
+    step = np.einsum("snd,snd->sn", offset, along) / np.maximum(np.einsum("snd,snd->sn", along, along), 1e-18)
+    moved, _ = curves.at(np.clip(s + np.clip(step, -1.0, 1.0), 0.0, curves.count - 1.0))
+    return np.minimum(np.linalg.norm(offset, axis=2), np.linalg.norm(x - moved, axis=2))
+
+
+def simplified(points: np.ndarray, widths: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(curve vertex counts (S,), points (sum, 3), widths (sum,)): ``points`` (S, P, 3) with only
+    the control points :func:`kept_points` keeps, each with its own width from ``widths`` (P,)."""
+    kept = kept_points(points, tolerance)
+    return (kept.sum(axis=1).astype(np.int32), np.asarray(points)[kept],
+            np.broadcast_to(np.asarray(widths), kept.shape)[kept])
+
+
+def resampled(points: np.ndarray, counts: np.ndarray, count: int) -> np.ndarray:
+    """(S, ``count``, 3): each stored curve (``points`` flat, ``counts`` per curve) evaluated at
+    ``count`` points evenly spaced along its arc length, root and tip included (how the grower
+    spaces a strand's points), so a simplified groom reads back in the shape it was grown in."""
+    counts = np.asarray(counts, dtype=np.int64)
+    points = np.asarray(points, dtype=np.float64)
+    out = np.empty((len(counts), count, 3))
+    starts = np.cumsum(counts) - counts
+    for c in np.unique(counts):
+        mine = np.flatnonzero(counts == c)
+        strands = points[starts[mine, None] + np.arange(c)]
+        if c == count:
+            out[mine] = strands
+            continue
+        s = np.linspace(0.0, c - 1, (max(count, c) - 1) * SAMPLES_PER_SEGMENT * 4 + 1)
+        dense = catmull_rom(strands, s)
+        arc = np.concatenate([np.zeros((len(mine), 1)), np.cumsum(np.linalg.norm(np.diff(dense, axis=1), axis=2), axis=1)], axis=1)
+        # arc-length fractions, row r shifted by 2 r, so one sorted search serves every row
+        rows = 2.0 * np.arange(len(mine))[:, None]
+        f = arc / np.maximum(arc[:, -1:], 1e-12) + rows
+        q = (np.linspace(0.0, 1.0, count)[None, :] + rows).ravel()
+        hi = np.clip(np.searchsorted(f.ravel(), q), 1, f.size - 1)
+        lo = hi - 1
+        w = np.clip((q - f.ravel()[lo]) / np.maximum(f.ravel()[hi] - f.ravel()[lo], 1e-15), 0.0, 1.0)
+        at = (s[lo % len(s)] + w * (s[hi % len(s)] - s[lo % len(s)])).reshape(len(mine), count)
+        out[mine] = catmull_rom(strands, at)
+        out[mine, 0], out[mine, -1] = strands[:, 0], strands[:, -1]
+    return out
