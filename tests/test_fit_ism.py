@@ -185,3 +185,28 @@ def test_ism_gradient_reaches_the_jacobians_and_the_fit_loop_runs(tiny_ism):
     fitted, report = fit_garment(garment, body, spec, guidance=tiny_ism, settings=FitSettings(iterations=3, samples=2000))
     assert report.guidance == "ISMGuidance" and report.iterations == 3
     assert np.isfinite(fitted.vertices).all() and not np.array_equal(fitted.vertices, garment.vertices)
+
+
+def test_expected_inversion_steps_of_tailors_schedule():
+    """By hand, with interval 80 and stride 200: t in [500, 980] gives t_s in [420, 900], 3 steps
+    up to 600, 4 up to 800, 5 beyond (180, 200 and 100 of 480); t in [50, 980] adds 1 step on
+    [50, 280] (t_s 0 counts as 1) and 2 on (280, 480]."""
+    from tailor_warp.bench.ism import expected_inversion_steps
+
+    s = ISMSettings()
+    assert expected_inversion_steps(s.warmup_timesteps, s) == pytest.approx((180 * 3 + 200 * 4 + 100 * 5) / 480, abs=1e-3)
+    assert expected_inversion_steps(s.timesteps, s) == pytest.approx((230 * 1 + 200 * 2 + 200 * 3 + 200 * 4 + 100 * 5) / 930, abs=1e-3)
+
+
+def test_ism_bench_counts_the_transformer_calls_of_each_iteration():
+    """tailor bench ism at toy widths on the CPU: one guided call (both halves, 2 x views) per
+    iteration and k + 1 unconditional ones (k in 1..5 inversion steps, the target)."""
+    import argparse
+
+    from tailor_warp.bench.ism import measure
+
+    row = measure(argparse.Namespace(device="cpu", models="tiny", template="skirt_aline", iterations=2, resolution=32))
+    assert row["guided_calls"] == 2
+    assert 2 * 2 <= row["unconditional_calls"] <= 6 * 2
+    assert 0 < row["transformer_seconds_per_iteration"] < row["seconds_per_iteration"]
+    assert row["projected_fit_seconds"] > 600 * row["guided_call_seconds"]

@@ -5,6 +5,7 @@
 #   retail   reinstall our wheel from .dev/gpu after a code change (carry .dev/gpu again)
 #   tests    the device-parametrized kernel and drape tests on cuda:0
 #   fitgraph the CUDA-graph fit's tests, then bench fit replayed from the graph and with --eager
+#   ism      one ISM fit iteration at SD3.5-medium size and the 600-iteration projection; pack.sh --all
 #   njf sim vbd fit ncu   the benchmarks (ncu: DRAM bytes and kernel time of one 40k-vertex NJF step)
 #   generate the whole pipeline on CUDA, twice (the first compiles the kernels); pack.sh --all
 #   warm, batch  Anny's model built there and the kernels compiled, then `tailor bench batch --generate`
@@ -49,6 +50,8 @@ warm)  # Anny's model built on the machine, then one avatar, which compiles the 
 batch)  # after warm: the same generate jobs through the local pool and Ray, one job at a time on the one GPU
   (cd /tmp && eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers 1 --avatars ${AVATARS:-2} --gpus-per-job 1 --json) 2>&1 \
     | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/batch.jsonl ;;
+ism)  # needs the diffusers wheel (pack.sh --all); transformers is on the machine
+  timeout 500 python3 $R ism --device cuda --iterations 6 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/ism.jsonl ;;
 vbd)
   timeout 200 python3 $R sim --device cuda --solver vbd --particles 5000 --frames 60 2>&1 | grep -E '^\{|Error|error' | tee $OUT/vbd.jsonl ;;
 fit)

@@ -11,6 +11,7 @@ BENCHMARKS: dict[str, str] = {
     "body": "tailor_warp.bench.body",
     "njf": "tailor_warp.bench.njf",
     "fit": "tailor_warp.bench.fit",
+    "ism": "tailor_warp.bench.ism",
     "sim": "tailor_warp.bench.sim",
     "garments": "tailor_warp.bench.garments",
     "generate": "tailor_warp.bench.generate",

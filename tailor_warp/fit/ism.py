@@ -86,6 +86,13 @@ class ISMSettings:
     weight: float = 1.0
 
 
+def inversion_steps(t: float, settings: ISMSettings) -> int:
+    """Euler steps of the inversion from 0 to ``t - interval``: one per ``inversion_stride``
+    timesteps, at least 1 and at most ``max_inversion_steps`` (LucidDreamer's rule)."""
+    t_s = max(t - settings.interval, 0.0)
+    return min(settings.max_inversion_steps, max(1, math.ceil(t_s / settings.inversion_stride)))
+
+
 def timestep_range(iteration: int, iterations: int, settings: ISMSettings) -> tuple[int, int]:
     """The timestep range of ``iteration``: the warm-up range first, then the full one."""
     return settings.warmup_timesteps if iteration < settings.warmup_fraction * iterations else settings.timesteps
@@ -175,7 +182,7 @@ class ISMGuidance:
         low, high = timestep_range(iteration, iterations, s)
         t = float(self.rng.uniform(low, high))
         t_s = max(t - s.interval, 0.0)
-        steps = min(s.max_inversion_steps, max(1, math.ceil(t_s / s.inversion_stride)))
+        steps = inversion_steps(t, s)
         grad = ism_gradient(
             latents.detach(), sigma_of_timestep(t_s, self.shift, self.train_timesteps),
             sigma_of_timestep(t, self.shift, self.train_timesteps),
