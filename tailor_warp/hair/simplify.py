@@ -30,6 +30,8 @@ Which points are dropped: each interior point is tried once, straightest bend fi
 strand in parallel, and stays out when the curves still agree. Dropping a point changes the
 cubics from the second kept point before it to the second after; only those segments are
 compared (``WINDOW_SEGMENTS`` of them; the whole strand where the changed ones reach further).
+Points whose turn angle times their segments' length exceeds ``SCREEN`` tolerances are not tried
+(keeping a point is always safe): on the demo groom that keeps the same points in half the time.
 
 Widths are not re-fitted: the taper is linear in the point index, which is linear in arc length
 (the points are evenly spaced), so each kept point keeps its own width from the full strand's
@@ -44,6 +46,7 @@ SCALP_TOLERANCE_M = 0.5e-3
 FACE_TOLERANCE_M = 0.2e-3
 SAMPLES_PER_SEGMENT = 4
 SAMPLING_MARGIN = 0.9  # samples are held to this share of the tolerance: the peak can fall between two
+SCREEN = 6.0  # points are tried where turn angle x segment length is at most this many tolerances
 WINDOW_SEGMENTS = 8  # a point is dropped only where the segments it changes span at most this many
 
 
@@ -86,38 +89,46 @@ def kept_points(points: np.ndarray, tolerance: float) -> np.ndarray:
     full = _Curves(p, kept)
     on_full, along_full = full.at(s)
     edge = np.diff(p, axis=1)
-    edge /= np.maximum(np.linalg.norm(edge, axis=2, keepdims=True), 1e-12)
-    bend = np.einsum("spd,spd->sp", edge[:, 1:], edge[:, :-1])  # cosine of the turn at each interior point
-    order = np.argsort(-bend, axis=1, kind="stable") + 1
-    rows = np.arange(strands)
+    length = np.linalg.norm(edge, axis=2)
+    edge /= np.maximum(length, 1e-12)[..., None]
+    turn = np.arccos(np.clip(np.einsum("spd,spd->sp", edge[:, 1:], edge[:, :-1]), -1.0, 1.0))  # at each interior point
+    order = np.argsort(turn, axis=1, kind="stable")
+    # a point whose turn sweeps more than this beside it is never worth trying (keeping it is always safe)
+    worth = np.take_along_axis(turn * 0.5 * (length[:, 1:] + length[:, :-1]) <= SCREEN * tolerance, order, axis=1)
+    order += 1
     index = np.arange(count)
     width = min(count - 1, WINDOW_SEGMENTS)
     local = np.arange(width * m)
     for r in range(count - 2):
-        j = order[:, r]
-        trial = kept.copy()
-        trial[rows, j] = False
+        act = np.flatnonzero(worth[:, r])
+        if not len(act):
+            break  # each strand tries its points straightest first: the rest turn more
+        j = order[act, r]
+        trial = kept[act]
+        trial[np.arange(len(act)), j] = False
         # the full segments whose cubic changes: from the second kept point before j to the second after
         a = np.where(trial & (index < j[:, None]), index, 0).max(axis=1)
         b = np.where(trial & (index > j[:, None]), index, count - 1).min(axis=1)
         a2 = np.where(trial & (index < a[:, None]), index, 0).max(axis=1)
         b2 = np.where(trial & (index > b[:, None]), index, count - 1).min(axis=1)
         start = np.clip(a2, 0, count - 1 - width)
-        fine = _within(p, trial, full, on_full, along_full, s, start[:, None] * m + local, tolerance)
-        wide = np.flatnonzero(b2 - a2 > width)  # the changed segments overrun the window: compare whole strands
-        if len(wide):
-            every = np.broadcast_to(np.arange(s.shape[1]), (len(wide), s.shape[1]))
-            fine[wide] = _within(p[wide], trial[wide], _Curves(p[wide], np.ones_like(kept[wide])), on_full[wide],
-                                 along_full[wide], s[wide], every, tolerance)
-        kept[fine] = trial[fine]
+        fine = np.zeros(len(act), dtype=bool)
+        wide = b2 - a2 > width  # the changed segments overrun the window: compare the whole strand
+        for rows, sample in ((np.flatnonzero(~wide), start[~wide, None] * m + local),
+                             (np.flatnonzero(wide), np.broadcast_to(np.arange(s.shape[1]), (int(wide.sum()), s.shape[1])))):
+            if len(rows):
+                fine[rows] = _within(p[act[rows]], trial[rows], on_full[act[rows]], along_full[act[rows]], s[act[rows]],
+                                     sample, tolerance)
+        kept[act[fine]] = trial[fine]
     return kept
 
 
-def _within(p, trial, full, on_full, along_full, s, sample, tolerance) -> np.ndarray:
-    """(S,) bool: whether the curves through the ``trial`` points agree with the ``full`` ones
-    within ``tolerance`` at the samples ``sample`` (S, N) of ``s``."""
+def _within(p, trial, on_full, along_full, s, sample, tolerance) -> np.ndarray:
+    """(S,) bool: whether the curves through the ``trial`` points of ``p`` agree with the curves
+    through all of them (``on_full``, ``along_full`` at ``s``) within ``tolerance`` at the samples
+    ``sample`` (S, N) of ``s``."""
     rows = np.arange(len(p))[:, None]
-    curves = _Curves(p, trial)
+    curves, full = _Curves(p, trial), _Curves(p, np.ones_like(trial))
     here = s[rows, sample]
     on_kept, along_kept = curves.at(here)
     x, dx = on_full[rows, sample], along_full[rows, sample]
