@@ -98,7 +98,6 @@ def kept_points(points: np.ndarray, tolerance: float) -> np.ndarray:
     order += 1
     index = np.arange(count)
     width = min(count - 1, WINDOW_SEGMENTS)
-    local = np.arange(width * m)
     for r in range(count - 2):
         act = np.flatnonzero(worth[:, r])
         if not len(act):
@@ -114,25 +113,25 @@ def kept_points(points: np.ndarray, tolerance: float) -> np.ndarray:
         start = np.clip(a2, 0, count - 1 - width)
         fine = np.zeros(len(act), dtype=bool)
         wide = b2 - a2 > width  # the changed segments overrun the window: compare the whole strand
-        for rows, sample in ((np.flatnonzero(~wide), start[~wide, None] * m + local),
-                             (np.flatnonzero(wide), np.broadcast_to(np.arange(s.shape[1]), (int(wide.sum()), s.shape[1])))):
+        for rows, first, span in ((np.flatnonzero(~wide), start[~wide], width), (np.flatnonzero(wide), None, count - 1)):
             if len(rows):
-                fine[rows] = _within(p[act[rows]], trial[rows], on_full[act[rows]], along_full[act[rows]], s[act[rows]],
-                                     sample, tolerance)
+                fine[rows] = _within(p, act[rows], trial[rows], full, on_full, along_full, grid, first, span, tolerance)
         kept[act[fine]] = trial[fine]
     return kept
 
 
-def _within(p, trial, on_full, along_full, s, sample, tolerance) -> np.ndarray:
-    """(S,) bool: whether the curves through the ``trial`` points of ``p`` agree with the curves
-    through all of them (``on_full``, ``along_full`` at ``s``) within ``tolerance`` at the samples
-    ``sample`` (S, N) of ``s``."""
-    rows = np.arange(len(p))[:, None]
-    curves, full = _Curves(p, trial), _Curves(p, np.ones_like(trial))
-    here = s[rows, sample]
+def _within(p, strands, trial, full, on_full, along_full, grid, first, width, tolerance) -> np.ndarray:
+    """(S,) bool: whether the curves through the ``trial`` points of ``p[strands]`` agree with the
+    ``full`` ones (``on_full``, ``along_full`` at the samples ``grid``) within ``tolerance`` over
+    the ``width`` full segments from ``first`` on (the whole strand where ``first`` is None)."""
+    m = SAMPLES_PER_SEGMENT
+    first = np.zeros(len(strands), dtype=np.int64) if first is None else first
+    curves = _Curves(p[strands], trial, first, width)
+    sample = first[:, None] * m + np.arange(width * m)
+    here = grid[sample]
     on_kept, along_kept = curves.at(here)
-    x, dx = on_full[rows, sample], along_full[rows, sample]
-    there = np.maximum(_closer(curves, x, here, on_kept, along_kept), _closer(full, on_kept, here, x, dx))
+    x, dx = on_full[strands[:, None], sample], along_full[strands[:, None], sample]
+    there = np.maximum(_closer(curves, x, here, on_kept, along_kept), _closer(full, on_kept, here, x, dx, strands))
     return there.max(axis=1) <= SAMPLING_MARGIN * tolerance
 
 
@@ -140,29 +139,38 @@ class _Curves:
     """Pinned uniform Catmull-Rom curves through the ``kept`` points of ``p`` (S, P, 3), as one
     cubic per segment of the full strand (segments of a simplified curve that span several full
     segments repeat their cubic), parametrised by the full strand's point index ``s``: a segment
-    between kept points ``a`` and ``b`` spans ``s`` in [a, b]."""
+    between kept points ``a`` and ``b`` spans ``s`` in [a, b]. Only the ``width`` full segments from
+    ``first`` (S,) on are built (every segment by default); ``at`` stays inside them."""
 
-    def __init__(self, p: np.ndarray, kept: np.ndarray) -> None:
+    def __init__(self, p: np.ndarray, kept: np.ndarray, first: np.ndarray | None = None, width: int | None = None) -> None:
         strands, count = kept.shape
+        self.count = count
+        self.width = count - 1 if width is None else width
+        self.first = np.zeros(strands, dtype=np.int64) if first is None else first
         index = np.arange(count)
         prev = np.maximum.accumulate(np.where(kept, index, -1), axis=1)
         nxt = np.minimum.accumulate(np.where(kept, index, count)[:, ::-1], axis=1)[:, ::-1]
         rows = np.arange(strands)[:, None]
-        a, b = prev[:, :-1], nxt[:, 1:]
+        slots = self.first[:, None] + np.arange(self.width)
+        a, b = prev[rows, slots], nxt[rows, slots + 1]
         pa, pb = p[rows, a], p[rows, b]
         p0 = np.where((a > 0)[..., None], p[rows, prev[rows, np.maximum(a - 1, 0)]], 2.0 * pa - pb)
         p3 = np.where((b < count - 1)[..., None], p[rows, nxt[rows, np.minimum(b + 1, count - 1)]], 2.0 * pb - pa)
-        self.count = count
-        # per full segment, flat: start, span and the cubic's 4 x 3 coefficients in one row of 14
-        coefficients = np.stack([pa, 0.5 * (pb - p0), 0.5 * (2.0 * p0 - 5.0 * pa + 4.0 * pb - p3),
-                                 0.5 * (3.0 * (pa - pb) + p3 - p0)], axis=2).reshape(strands * (count - 1), 12)
-        # float32 (0.1 um at a metre) halves the memory traffic that bounds the evaluation
-        self.table = np.concatenate([a.reshape(-1, 1), (b - a).reshape(-1, 1), coefficients], axis=1).astype(np.float32)
+        # per segment, flat: start, span and the cubic's 4 x 3 coefficients in one row of 14, float32
+        # (0.1 um at a metre), which halves the memory traffic that bounds the evaluation
+        table = np.empty((strands, self.width, 14), dtype=np.float32)
+        table[..., 0], table[..., 1] = a, b - a
+        table[..., 2:5] = pa
+        table[..., 5:8] = 0.5 * (pb - p0)
+        table[..., 8:11] = 0.5 * (2.0 * p0 - 5.0 * pa + 4.0 * pb - p3)
+        table[..., 11:14] = 0.5 * (3.0 * (pa - pb) + p3 - p0)
+        self.table = table.reshape(-1, 14)
 
-    def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(points, derivatives d/ds) at ``s`` (S, N)."""
-        j = np.clip(np.floor(s).astype(np.int64), 0, self.count - 2)
-        row = np.take(self.table, (j + (self.count - 1) * np.arange(len(s))[:, None]).ravel(), axis=0)
+    def at(self, s: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(points, derivatives d/ds) at ``s`` (S, N) of the curves ``rows`` (all by default)."""
+        rows = np.arange(len(s)) if rows is None else rows
+        j = np.clip(np.floor(s).astype(np.int64) - self.first[rows, None], 0, self.width - 1)
+        row = np.take(self.table, (j + self.width * rows[:, None]).ravel(), axis=0)
         span = row[:, 1:2]
         t = (s.reshape(-1, 1) - row[:, :1]) / span
         c0, c1, c2, c3 = row[:, 2:5], row[:, 5:8], row[:, 8:11], row[:, 11:14]
@@ -170,16 +178,23 @@ class _Curves:
         return ((c0 + t * (c1 + t * (c2 + t * c3))).reshape(shape),
                 ((c1 + t * (2.0 * c2 + 3.0 * t * c3)) / span).reshape(shape))
 
+    def lo_hi(self, rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(S, 1) ends of the parameter range the built segments cover."""
+        first = self.first if rows is None else self.first[rows]
+        return first[:, None].astype(np.float64), (first + self.width)[:, None].astype(np.float64)
 
-def _closer(curves: _Curves, x: np.ndarray, s: np.ndarray, point: np.ndarray, along: np.ndarray) -> np.ndarray:
-    """(S, N) distances from ``x`` to ``curves``, given the curves' ``point`` and derivative
-    ``along`` at ``s``: the lesser of the distance to that point and to the point one Gauss-Newton
-    step toward the closest one. Both are points of the curve, so this is never less than the true
-    closest distance (an upper bound, what a tolerance needs); the step takes out the slip of a
-    corresponding point along the curve."""
+
+def _closer(curves: _Curves, x: np.ndarray, s: np.ndarray, point: np.ndarray, along: np.ndarray,
+            rows: np.ndarray | None = None) -> np.ndarray:
+    """(S, N) distances from ``x`` to ``curves`` (their ``rows``), given the curves' ``point`` and
+    derivative ``along`` at ``s``: the lesser of the distance to that point and to the point one
+    Gauss-Newton step toward the closest one. Both are points of the curve, so this is never less
+    than the true closest distance (an upper bound, what a tolerance needs); the step takes out the
+    slip of a corresponding point along the curve."""
     offset = x - point
     step = np.einsum("snd,snd->sn", offset, along) / np.maximum(np.einsum("snd,snd->sn", along, along), 1e-18)
-    moved, _ = curves.at(np.clip(s + np.clip(step, -1.0, 1.0), 0.0, curves.count - 1.0))
+    lo, hi = curves.lo_hi(rows)
+    moved, _ = curves.at(np.clip(s + np.clip(step, -1.0, 1.0), lo, hi), rows)
     return np.minimum(np.linalg.norm(offset, axis=2), np.linalg.norm(x - moved, axis=2))
 
 
@@ -205,7 +220,7 @@ def resampled(points: np.ndarray, counts: np.ndarray, count: int) -> np.ndarray:
         if c == count:
             out[mine] = strands
             continue
-        s = np.linspace(0.0, c - 1, (max(count, c) - 1) * SAMPLES_PER_SEGMENT * 4 + 1)
+        s = np.linspace(0.0, c - 1, (max(count, c) - 1) * SAMPLES_PER_SEGMENT + 1)  # chords short of the arc by under 0.1 %
         dense = catmull_rom(strands, s)
         arc = np.concatenate([np.zeros((len(mine), 1)), np.cumsum(np.linalg.norm(np.diff(dense, axis=1), axis=2), axis=1)], axis=1)
         # arc-length fractions, row r shifted by 2 r, so one sorted search serves every row
