@@ -36,6 +36,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N")
 
 
+def stored_meshes(stage, body, garments, prims=None) -> list:
+    """The preview meshes of ``body`` and ``garments`` drawn with the albedo maps their materials on
+    ``stage`` bind (the body's skin map included); ``prims`` are the garments' prims (found by name
+    under ``/Avatar/Garments`` when not given)."""
+    from tailor_warp.preview import SKIN, PreviewMesh, avatar_meshes
+    from tailor_warp.usd.body import BODY_PATH
+    from tailor_warp.usd.garment import GARMENTS_PATH, garment_id
+
+    if prims is None:
+        prims = [stage.GetPrimAtPath(f"{GARMENTS_PATH}/{garment_id(g.name)}") for g in garments]
+    meshes = avatar_meshes(body, garments, garment_textures=[albedo_texture(p) for p in prims])
+    meshes[0] = PreviewMesh(body.vertices, body.faces, SKIN, uv=body.uv, uv_faces=body.uv_faces,
+                            texture=albedo_texture(stage.GetPrimAtPath(BODY_PATH)))
+    return meshes
+
+
 def albedo_texture(prim) -> np.ndarray | None:
     """The (H, W, 3) uint8 image feeding the ``diffuseColor`` of ``prim``'s bound material; None when none does."""
     import OpenImageIO as oiio
@@ -58,9 +74,9 @@ def run(args: argparse.Namespace) -> int:
     from pxr import Usd, UsdGeom
 
     from tailor_warp.hair.preview import preview_strands
-    from tailor_warp.preview import SKIN, PreviewMesh, avatar_meshes, render_previews
+    from tailor_warp.preview import render_previews
     from tailor_warp.usd.avatar import avatar_file
-    from tailor_warp.usd.body import BODY_PATH, read_body
+    from tailor_warp.usd.body import read_body
     from tailor_warp.usd.drape import select_drape
     from tailor_warp.usd.garment import ANIMATION, GARMENTS_PATH, garment_id, garments_on_stage
     from tailor_warp.usd.hair import read_hair
@@ -85,9 +101,7 @@ def run(args: argparse.Namespace) -> int:
         prims = [stage.GetPrimAtPath(p.GetPath()) for p in prims]
         garments = [dataclasses.replace(g, vertices=np.asarray(UsdGeom.Mesh(p).GetPointsAttr().Get(time), dtype=np.float64))
                     for g, p in zip(garments, prims)]
-    meshes = avatar_meshes(body, garments, garment_textures=[albedo_texture(p) for p in prims])
-    meshes[0] = PreviewMesh(body.vertices, body.faces, SKIN, uv=body.uv, uv_faces=body.uv_faces,
-                            texture=albedo_texture(stage.GetPrimAtPath(BODY_PATH)))
+    meshes = stored_meshes(stage, body, garments, prims)
     folder = outfit_dir(avatar, args.outfit) if args.outfit is not None else avatar.parent
     out = Path(args.out) if args.out else folder / "previews"
     paths = render_previews(meshes, out, width=args.width, height=args.height, device=args.device,

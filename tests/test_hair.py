@@ -288,11 +288,25 @@ def test_previews_draw_the_strands(body, long_hair_on_shirt):
 
 
 def test_tailor_hair_regrooms_an_avatar(body, tmp_path):
+    import OpenImageIO as oiio
+
     from tailor_warp.cli import main
+    from tailor_warp.garments import build_garment
+    from tailor_warp.usd.garment import write_garment_layer
+    from tailor_warp.usd.materials import write_albedo
 
     path = write_avatar(tmp_path / "avatar.usda", body)
     (tmp_path / "report.json").write_text(json.dumps({"prompt": "x"}))
+    (tmp_path / "garments" / "textures").mkdir(parents=True)
+    (tmp_path / "previews").mkdir()
+    # a blue t-shirt painted red: the previews drawn again must show the painted map
+    write_albedo(tmp_path / "garments" / "textures" / "tshirt_albedo.jpg", np.tile([0.85, 0.05, 0.05], (8, 8, 1)))
+    write_garment_layer(path, build_garment("tshirt", body, edge_length=0.05), color=(0.1, 0.1, 0.9))
     assert main(["hair", str(tmp_path), "--style", "bob", "--color", "#d4a017", "--facial-hair", "goatee"]) == 0
+    front = np.asarray(oiio.ImageBuf(str(tmp_path / "previews" / "preview_front.png")).get_pixels(oiio.UINT8)).astype(int)
+    red = (front[..., 0] > 120) & (front[..., 1] < 60) & (front[..., 2] < 60)
+    blue = (front[..., 2] > 120) & (front[..., 0] < 60) & (front[..., 1] < 60)
+    assert red.sum() > 2000 and blue.sum() < 0.05 * red.sum()
     stage = Usd.Stage.Open(str(path))
     hair = stage.GetPrimAtPath(HAIR_PATH)
     assert hair.GetAttribute("tailor:style").Get() == "bob" and hair.GetAttribute("tailor:facialHair").Get() == "goatee"

@@ -65,10 +65,13 @@ def run(args: argparse.Namespace) -> int:
     if errors:  # our own writer broke the contract: a bug
         raise RuntimeError(f"{avatar} fails USD validation after writing {layer}: {errors}")
     previews = avatar.parent / "previews"
-    if previews.is_dir():
-        from tailor_warp.preview import avatar_meshes, render_previews
+    if previews.is_dir():  # drawn as 'tailor preview' draws them: with the avatar's own albedo maps
+        from tailor_warp.preview import render_previews
+        from tailor_warp.preview_command import stored_meshes
+        from tailor_warp.usd.stage import open_stage
 
-        render_previews(avatar_meshes(body, garments), previews, device=args.device, strands=preview_strands(hair))
+        render_previews(stored_meshes(open_stage(avatar), body, garments), previews, device=args.device,
+                        strands=preview_strands(hair))
     report = avatar.parent / "report.json"
     if report.is_file():
         summary = json.loads(report.read_text())
