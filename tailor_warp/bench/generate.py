@@ -3,7 +3,9 @@
 The stage cache goes to a fresh temporary folder, so every stage computes; what a process keeps
 anyway (Anny's model cache on disk, Warp's compiled kernels) is not rebuilt, as on any machine
 after its first run. CPU time and the 1-minute load average are printed beside the wall time,
-since this machine is shared.
+since this machine is shared. ``avatars_per_hour`` is this one process's rate, one avatar after
+another (no batching); ``tailor bench batch --generate --workers N`` measures N processes sharing
+the machine and its GPU.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ def measure(args: argparse.Namespace) -> dict:
         "sim_frames": summary["simcheck"]["frames"],
         "seconds_total": round(total, 2),
         "cpu_seconds_total": round(cpu, 2),
+        "avatars_per_hour": round(3600.0 / total, 1),
         **{f"seconds_{stage}": s for stage, s in summary["seconds"].items()},
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
         "load_average_1min": os.getloadavg()[0],
