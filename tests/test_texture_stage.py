@@ -114,7 +114,8 @@ def test_default_size_gives_ten_texels_per_centimetre(outfit):
     e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
     area_uv = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()
     texels_per_cm = size * np.sqrt(area_uv / area3d) / 100.0
-    assert size == 2048 and texels_per_cm >= 10.0
+    assert size == 2048 and texels_per_cm >= 10.0 * 0.95  # within the slack of the 10/cm rule
+    assert texels_per_cm / 2 < 10.0 * 0.95  # and the next size down would not be
 
 
 def test_stripes_along_the_grain_follow_each_panels_grain_line(outfit):

@@ -1,6 +1,6 @@
 """The texture stage: a garment's maps from its spec, the files, the fabric simcheck drapes.
 
-:func:`texture_size` picks the texture's side from the layout's scale so a garment gets at least
+:func:`texture_size` picks the texture's side from the layout's scale so a garment gets
 :data:`MIN_TEXELS_PER_CM` texels per centimetre (a t-shirt: 2048); :func:`texture_garment` draws a
 :class:`~tailor_warp.texture.procedural.FabricDesign` onto it; :func:`texture_garments` does every
 garment of an avatar with either backend and states the figures; :func:`write_textures` writes
@@ -24,6 +24,10 @@ from tailor_warp.texture.render import SurfaceMesh, garment_surface
 from tailor_warp.types import Garment
 
 MIN_TEXELS_PER_CM = 10.0
+# A side this close to the density is taken: the next power of two would quadruple the bytes for
+# the last few percent of density (the demo's jeans get 9.93 texels/cm at 2048, 4096 would be 16 MB
+# of maps for 0.7 % more)
+DENSITY_SLACK = 0.05
 MAX_SIZE = 8192
 RIB_EDGES = ("hem", "cuff", "waist")  # boundary labels (before any _left/_right) a knit finishes with rib
 RIB_BAND_M = 0.035
@@ -49,10 +53,11 @@ class GarmentTexture:
 
 
 def texture_size(surface: SurfaceMesh, texels_per_cm: float = MIN_TEXELS_PER_CM) -> int:
-    """The smallest power-of-two side giving at least ``texels_per_cm`` on the garment."""
+    """The smallest power-of-two side giving at least ``texels_per_cm`` on the garment, less
+    :data:`DENSITY_SLACK`."""
     if not texels_per_cm > 0.0:
         raise InvalidParameterError(f"texels_per_cm={texels_per_cm!r} is invalid: expected a positive density")
-    needed = surface.meters_per_uv * 100.0 * texels_per_cm
+    needed = surface.meters_per_uv * 100.0 * texels_per_cm * (1.0 - DENSITY_SLACK)
     size = 1 << max(int(np.ceil(np.log2(max(needed, 1.0)))), 6)
     if size > MAX_SIZE:
         raise InvalidParameterError(f"a density of {texels_per_cm} texels/cm needs a {size}^2 texture: "
