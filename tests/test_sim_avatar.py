@@ -76,7 +76,7 @@ def avatar(outfits, tmp_path_factory):
 def test_drape_layer_validates_and_plays_back_the_frames(avatar):
     from pxr import Sdf, Usd, UsdGeom
 
-    from tailor_warp.usd.drape import STRAIN_PRIMVAR, select_drape
+    from tailor_warp.usd.drape import DRAPE_TOLERANCE_M, STRAIN_PRIMVAR, select_drape
     from tailor_warp.usd.garment import ANIMATION, read_garments
     from tailor_warp.usd.stage import validation_errors
 
@@ -95,12 +95,12 @@ def test_drape_layer_validates_and_plays_back_the_frames(avatar):
     select_drape(stage, ANIMATION)
     mesh = UsdGeom.Mesh(stage.GetPrimAtPath(f"/Avatar/Garments/{name}"))
     samples = mesh.GetPointsAttr().GetTimeSamples()
-    assert samples[0] == 0 and samples[-1] == 8 and np.diff(samples).max() <= 60 / 12  # thinned to 12 a second
+    assert samples[0] == 0 and samples[-1] == 8 and len(samples) < 9  # thinned
     for t in samples:
         assert np.array_equal(np.asarray(mesh.GetPointsAttr().Get(t)), frames[int(t)])
-    lo, hi = max(s for s in samples if s <= 3), min(s for s in samples if s >= 3)  # USD interpolates linearly between
-    expected = frames[int(lo)] + (frames[int(hi)] - frames[int(lo)]) * ((3 - lo) / (hi - lo) if hi > lo else 0.0)
-    assert np.allclose(np.asarray(mesh.GetPointsAttr().Get(3)), expected, atol=1e-6)
+    for t in range(9):  # what USD plays back at every frame, interpolating between samples, is the drape's frame
+        played = np.asarray(mesh.GetPointsAttr().Get(t))
+        assert np.linalg.norm(played - frames[t], axis=1).max() <= DRAPE_TOLERANCE_M + 1e-6, t
     assert validation_errors(stage) == []
     assert len(read_garments(avatar)[0].vertices) == frames.shape[1]
     assert not np.array_equal(frames[8], frames[0])  # it did move, so playback shows something

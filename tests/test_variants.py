@@ -26,7 +26,7 @@ from tailor_warp.hair import grow_hair, write_hair_layer
 from tailor_warp.spec import HairSpec
 from tailor_warp.usd.avatar import author_asset_info
 from tailor_warp.usd.body import BODY_PATH, LANDMARKS_PATH, PROXY_PATH
-from tailor_warp.usd.drape import select_drape, write_drape_layer
+from tailor_warp.usd.drape import DRAPE_TOLERANCE_M, select_drape, write_drape_layer
 from tailor_warp.usd.garment import (
     ANIMATION,
     DRAPE_VARIANT_SET,
@@ -41,7 +41,7 @@ from tailor_warp.usd.hair import HAIR_PATH
 from tailor_warp.usd.stage import listed_layers, validation_errors
 
 FPS = 60.0
-FRAMES = 13  # 0.2 s: enough to see the thinning (every 5th frame at 60 fps) and the last frame kept
+FRAMES = 13  # 0.2 s of a fall: accelerating, so linear interpolation needs some frames between the ends
 SPEC = {"prompt": "a test", "garments": ["tshirt"]}
 
 
@@ -53,7 +53,8 @@ def avatar(tmp_path_factory, default_tshirt):
     write_garment_layer(path, shirt)
     hair = grow_hair(HairSpec(), body, strands=300)
     write_hair_layer(path, hair, body)
-    frames = shirt.vertices[None] + np.linspace(0.0, 0.05, FRAMES)[:, None, None] * np.array([0.0, -1.0, 0.0])
+    fall = 0.5 * 0.25 * 9.81 * (np.arange(FRAMES) / FPS) ** 2  # a quarter of g, as early in the gravity ramp
+    frames = shirt.vertices[None] + fall[:, None, None] * np.array([0.0, -1.0, 0.0])
     write_drape_layer(path, {shirt.name: frames}, {}, FPS)
     author_asset_info(path, "alice", "a test", SPEC)
     return body, shirt, hair, frames, path
@@ -113,9 +114,11 @@ def test_every_drape_variant_validates_and_holds_its_shape(avatar, variant):
     points = UsdGeom.Mesh(stage.GetPrimAtPath(garment_path(shirt.name))).GetPointsAttr()
     if variant == ANIMATION:
         samples = points.GetTimeSamples()
-        assert samples[0] == 0 and samples[-1] == FRAMES - 1 and max(np.diff(samples)) <= FPS / 12
+        assert samples[0] == 0 and samples[-1] == FRAMES - 1 and 2 < len(samples) < FRAMES  # thinned, not to the ends
         for t in samples:
             np.testing.assert_allclose(points.Get(t), frames[int(t)], atol=1e-6)
+        for t in range(FRAMES):  # USD's interpolation between the kept samples plays every frame back
+            assert np.linalg.norm(np.asarray(points.Get(t)) - frames[t], axis=1).max() <= DRAPE_TOLERANCE_M + 1e-6
     else:
         assert not points.GetTimeSamples()
         expected = shirt.vertices if variant == SETTLED else shirt.fitted_vertices

@@ -11,10 +11,11 @@ computes them per frame instead of drawing stale ones). The avatar's root layer 
 range and rate (``startTimeCode``, ``endTimeCode``, ``timeCodesPerSecond``), since a stage takes
 them from its root layer only.
 
-Samples are kept at :data:`SAMPLE_RATE` per second of the simulation (every frame at or below that
-rate) and always at the last frame; time codes stay simulation frames, and USD interpolates the
-points linearly between samples. A viewer scrubbing the drape needs no more, and the layer stays a
-small part of the avatar folder.
+Each garment keeps the fewest frames (:func:`kept_frames`, always the first and the last) from which
+USD's linear interpolation between samples gives back every simulated frame within
+:data:`DRAPE_TOLERANCE_M`; time codes stay simulation frames. A drape that barely moves (simcheck
+re-draping a settled garment) needs two or three samples, a falling garment one every few frames,
+so the layer stays a small part of the avatar folder without a fixed rate losing fast motion.
 """
 
 from __future__ import annotations
@@ -32,13 +33,32 @@ from tailor_warp.usd.stage import AVATAR_PATH, edited_layer, layer_file, new_lay
 
 DRAPE_STEM = "drape"
 STRAIN_PRIMVAR = "simStrain"
-SAMPLE_RATE = 12.0  # drape samples per second of simulation
+# a played-back frame may be this far from the simulated one [m]: a third of the cloth's 3 mm contact
+# radius, and under a pixel of a 1080-line full-body view (1.9 m over 1080 px: 1.8 mm a pixel)
+DRAPE_TOLERANCE_M = 0.001
 
 
-def sample_frames(count: int, fps: float) -> np.ndarray:
-    """The frame indices kept of ``count`` frames at ``fps``: every ``fps / SAMPLE_RATE``-th, and the last."""
-    step = max(1, int(round(fps / SAMPLE_RATE)))
-    return np.unique(np.append(np.arange(0, count, step), count - 1))
+def kept_frames(frames: np.ndarray, tolerance: float = DRAPE_TOLERANCE_M) -> np.ndarray:
+    """Indices of the frames (T, V, 3) to keep so that linear interpolation between consecutive kept
+    frames is within ``tolerance`` of every frame (largest vertex distance); greedy from the first
+    frame, each span as long as it stays within, the last frame always kept."""
+    count = len(frames)
+    kept, start = [0], 0
+    while start < count - 1:
+        end = start + 1
+        while end + 1 < count and _span_error(frames, start, end + 1) <= tolerance:
+            end += 1
+        kept.append(end)
+        start = end
+    return np.asarray(kept)
+
+
+def _span_error(frames: np.ndarray, start: int, end: int) -> float:
+    """Largest vertex distance between the frames strictly inside (start, end) and their linear interpolation."""
+    inside = np.arange(start + 1, end)
+    weights = ((inside - start) / (end - start))[:, None, None]
+    between = frames[start] + weights * (frames[end] - frames[start])
+    return float(np.linalg.norm(frames[inside] - between, axis=2).max())
 
 
 def drape_stage(positions: dict[str, np.ndarray], vertex_strain: dict[str, np.ndarray], fps: float) -> Usd.Stage:
@@ -56,14 +76,13 @@ def drape_stage(positions: dict[str, np.ndarray], vertex_strain: dict[str, np.nd
     stage.SetFramesPerSecond(fps)
     stage.OverridePrim(AVATAR_PATH)
     stage.OverridePrim(GARMENTS_PATH)
-    kept = sample_frames(count, fps)
     for name, frames_of in positions.items():
         prim = stage.OverridePrim(garment_path(name))
         mesh = UsdGeom.Mesh(prim)
         points = mesh.CreatePointsAttr()
         bounds = mesh.CreateExtentAttr()
         frames_of = np.asarray(frames_of, dtype=np.float32)
-        for t in kept:
+        for t in kept_frames(frames_of.astype(np.float64)):
             points.Set(Vt.Vec3fArray.FromNumpy(frames_of[t]), Usd.TimeCode(float(t)))
             bounds.Set(extent(frames_of[t]), Usd.TimeCode(float(t)))
         if name in vertex_strain:
