@@ -17,6 +17,10 @@ import warp as wp
 
 # how many times the search radius may double before the whole bounding box is covered
 MAX_DOUBLINGS = 24
+# the hash grid's cell in mean point spacings: the mirror image of a point lands within about half a
+# spacing of its neighbour, so most queries end in their first radius; 1.5 scanned 50,000 samples
+# fastest of 0.5-3 on the CPU (benchmarks/README.md, "Measurements behind design choices")
+CELL_SPACINGS = 1.5
 
 
 @wp.kernel
@@ -69,19 +73,22 @@ def mirror_grid(device) -> wp.HashGrid:
 
 
 def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray, grid: wp.HashGrid | None = None,
-                              out: wp.array | None = None) -> wp.array:
+                              out: wp.array | None = None, area: float | None = None) -> wp.array:
     """For each Warp point (vec3), the index of the sample nearest to its mirror image.
 
-    ``bounds`` is the (2, 3) bounding box of the points and their mirror images; the grid cell
-    is the mean sample spacing on a surface about the size of that box. ``grid`` (from
-    :func:`mirror_grid`) and ``out`` (int32, one per point) let a caller keep every buffer: a
-    CUDA graph replays into the buffers it was captured with.
+    ``bounds`` is the (2, 3) bounding box of the points and their mirror images. The grid cell is
+    ``CELL_SPACINGS`` times the mean point spacing on a surface of ``area`` (the surface the points
+    lie on), or of the box's own surface when that is not known, which overestimates an open
+    garment's several times and makes every query scan more candidates. Any cell gives the exact
+    neighbour. ``grid`` (from :func:`mirror_grid`) and ``out`` (int32, one per point) let a caller
+    keep every buffer: a CUDA graph replays into the buffers it was captured with.
     """
     n = points.shape[0]
     lo, hi = bounds
     extent = np.maximum(hi - lo, 1e-9)
-    surface = 2.0 * (extent[0] * extent[1] + extent[1] * extent[2] + extent[2] * extent[0])
-    cell = float(max(np.sqrt(surface / max(n, 1)), 1e-6))
+    if area is None:
+        area = 2.0 * (extent[0] * extent[1] + extent[1] * extent[2] + extent[2] * extent[0]) / CELL_SPACINGS**2
+    cell = float(max(CELL_SPACINGS * np.sqrt(area / max(n, 1)), 1e-6))
     grid = grid or mirror_grid(points.device)
     grid.build(points, cell)
     neighbours = out if out is not None else wp.empty(n, dtype=wp.int32, device=points.device)

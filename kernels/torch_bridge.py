@@ -340,7 +340,7 @@ def blocking_loss(points: torch.Tensor, cylinders: Cylinders) -> torch.Tensor:
 
 class _SymmetryLoss(torch.autograd.Function):
     @staticmethod
-    def forward(ctx, points, bounds: np.ndarray | None, grid: wp.HashGrid | None):
+    def forward(ctx, points, bounds: np.ndarray | None, grid: wp.HashGrid | None, area: float | None):
         if bounds is None:
             x_max = points[:, 0].abs().max()
             lo = torch.stack([-x_max, points[:, 1].min(), points[:, 2].min()])
@@ -348,30 +348,32 @@ class _SymmetryLoss(torch.autograd.Function):
             bounds = torch.stack([lo, hi]).cpu().numpy().astype(np.float64)
         neighbours = torch.empty(len(points), dtype=torch.int32, device=points.device)
         with _on_torch_stream(points.device):
-            nearest_mirror_neighbours(_wp(points, wp.vec3), bounds, grid=grid, out=_wp(neighbours))
+            nearest_mirror_neighbours(_wp(points, wp.vec3), bounds, grid=grid, out=_wp(neighbours), area=area)
         inputs = [points, neighbours, 2.0 / len(points)]
         ctx.inputs = inputs
         return _forward_loss(chamfer_loss_kernel, len(points), inputs, points.device)
 
     @staticmethod
     def backward(ctx, grad):
-        return _adjoint_loss(chamfer_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad), None, None
+        return _adjoint_loss(chamfer_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad), None, None, None
 
 
-def symmetry_loss(points: torch.Tensor, bounds: np.ndarray | None = None, grid: wp.HashGrid | None = None) -> torch.Tensor:
+def symmetry_loss(points: torch.Tensor, bounds: np.ndarray | None = None, grid: wp.HashGrid | None = None,
+                  area: float | None = None) -> torch.Tensor:
     """L_sym: symmetric Chamfer distance (squared) between ``points`` and their mirror across x = 0.
 
     ``bounds`` (2, 3), a box around the points and their mirror images, sizes the neighbour
     search; the result is exact for any box that holds them. Without it the box is read from the
     points, a device-to-host copy that makes a CUDA caller wait for the GPU on every call. ``grid``
     (from :func:`tailor_warp.kernels.symmetry.mirror_grid`) is rebuilt in place; a caller that
-    gives one keeps it, as a CUDA graph must (a new grid per call otherwise).
+    gives one keeps it, as a CUDA graph must (a new grid per call otherwise). ``area``, the area
+    of the surface the points lie on, sizes the grid's cells (see ``nearest_mirror_neighbours``).
     """
     if bounds is not None:
         bounds = np.asarray(bounds, dtype=np.float64)
         if bounds.shape != (2, 3) or not np.isfinite(bounds).all() or (bounds[1] < bounds[0]).any():
             raise InvalidParameterError(f"symmetry bounds must be a finite (2, 3) box [low, high], got {bounds.tolist()}")
-    return _SymmetryLoss.apply(_loss_points(points, _warp_device(points), "points"), bounds, grid)
+    return _SymmetryLoss.apply(_loss_points(points, _warp_device(points), "points"), bounds, grid, area)
 
 
 class _LaplacianLoss(torch.autograd.Function):

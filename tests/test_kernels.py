@@ -368,6 +368,9 @@ def test_symmetry_loss_matches_brute_force(seed, device):
         # a caller's box, here far larger than the cloud, sizes the search but not the result
         box = np.array([[-3.0, -2, -2], [3, 2, 2]])
         assert K.symmetry_loss(torch.as_tensor(p, device=device), bounds=box).item() == pytest.approx(expected, rel=1e-4)
+        # nor does the surface area that sizes the cells (the tube's, 2 pi 0.3 x 0.6 m; for the cloud, cells of 5.6 cm)
+        with_area = K.symmetry_loss(torch.as_tensor(p, device=device), bounds=box, grid=K.mirror_grid(device), area=1.13)
+        assert with_area.item() == pytest.approx(expected, rel=1e-4)
 
 
 def test_symmetry_bounds_must_be_a_box():

@@ -151,7 +151,9 @@ class WarpStep:
         self.template = torch.as_tensor(gv, dtype=torch.float32, device=device)
         extent = np.abs(gv).max(0)
         self.box = 1.5 * np.stack([-extent, extent])  # as the fit does: no read-back of the points per step
-        self.grid = K.mirror_grid(device)  # as the fit does: one hash grid, rebuilt each step
+        self.grid = K.mirror_grid(device)  # as the fit does: one hash grid, rebuilt each step, cells from the area
+        corners = gv[gf]
+        self.area = 0.5 * float(np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1).sum())
         self.capturable = self.system.capturable
 
     def initial_jacobians(self):
@@ -168,7 +170,7 @@ class WarpStep:
         return {
             "collision": lambda: K.collision_loss(points, self.body, self.eps),
             "blocking": lambda: K.blocking_loss(points, self.cylinders),
-            "symmetry": lambda: K.symmetry_loss(points, bounds=self.box, grid=self.grid),
+            "symmetry": lambda: K.symmetry_loss(points, bounds=self.box, grid=self.grid, area=self.area),
             "laplacian": lambda: K.laplacian_loss(v, self.topology, "uniform"),
             "normal": lambda: K.normal_consistency_loss(v, self.topology),
         }

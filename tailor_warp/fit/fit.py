@@ -151,6 +151,8 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     extent = np.abs(normalized).max(0)
     symmetry_box = 1.5 * np.stack([-extent, extent])
     grid = mirror_grid(device) if symmetric else None  # rebuilt in place each iteration, as a CUDA graph needs
+    corners = normalized[garment.faces]
+    area = 0.5 * float(np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1).sum())
 
     def step(it: int | torch.Tensor) -> dict[str, torch.Tensor]:
         """One iteration: the losses at the current Jacobians, then an Adam step; returns the
@@ -166,7 +168,8 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
             "angle": settings.lambda_angle * angle_barrier_loss(v, topology, settings.angle_barrier_deg),
         }
         if symmetric:
-            terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points, bounds=symmetry_box, grid=grid)
+            terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points, bounds=symmetry_box, grid=grid,
+                                                                 area=area)
         loss = sum(terms.values())
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
