@@ -323,9 +323,9 @@ def test_hair_spec_round_trips_through_the_layer(body, avatar_with_hair, long_ha
     back = read_hair(avatar_with_hair)
     assert dataclasses.asdict(back.spec) == dataclasses.asdict(long_hair_on_shirt.spec)
     from scipy.spatial import cKDTree
-    from test_hair_simplify import SPACING_M, dense_curve
+    from test_curves import SPACING_M, dense_curve
 
-    from tailor_warp.hair.simplify import tolerance_for
+    from tailor_warp.usd.curves import tolerance_for
 
     stage = Usd.Stage.Open(str(avatar_with_hair))
     stored = sum(len(UsdGeom.BasisCurves(p).GetPointsAttr().Get()) for p in stage.GetPrimAtPath(HAIR_PATH).GetChildren())

@@ -7,7 +7,7 @@ Layout, under the same ``/Avatar`` SkelRoot as the body:
 - ``/Avatar/Hair/<groom>``: one ``UsdGeom.BasisCurves`` per groom (``Scalp``, ``ScalpGuides``,
   ``Eyebrows``, ``FacialHair``): cubic catmull-Rom, ``pinned`` so each curve starts at its root on
   the skin and ends at its tip, each strand with as few control points as keep its curve within
-  ``tailor:simplifyTolerance`` metres of the grown one (``tailor_warp.hair.simplify``; the grown
+  ``tailor:simplifyTolerance`` metres of the grown one (``tailor_warp.usd.curves``; the grown
   count is ``tailor:pointsPerStrand``, so ``curveVertexCounts`` varies); vertex ``widths``
   tapering root to tip (tubes: no normals); ``extent``; ``primvars:displayColor`` (constant: a
   groom has one colour) and ``primvars:melanin`` / ``primvars:melanin_redness`` per curve
@@ -30,9 +30,9 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from tailor_warp.errors import InputFileError
-from tailor_warp.hair.simplify import resampled, simplified, tolerance_for
 from tailor_warp.spec import HairSpec
 from tailor_warp.types import Body, Groom, Hair
+from tailor_warp.usd.curves import resampled, simplified, tolerance_for
 from tailor_warp.usd.garment import BODY_STEM
 from tailor_warp.usd.skinned import skinned_layer_stage
 from tailor_warp.usd.stage import (

@@ -7,7 +7,7 @@
 - ``write_hair_layer(avatar_usda, hair, body)`` / ``read_hair(avatar_usda)``: the ``hair.usdc``
   sublayer (see ``tailor_warp.usd.hair``), imported on call so this package loads no USD. The layer
   stores each strand with as few control points as keep its curve within 0.5 mm
-  (``tailor_warp.hair.simplify``); reading resamples it to the grown count.
+  (``tailor_warp.usd.curves``); reading resamples it to the grown count.
 """
 
 from pathlib import Path

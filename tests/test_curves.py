@@ -1,4 +1,4 @@
-"""Strand simplification (tailor_warp.hair.simplify), measured by its own Catmull-Rom evaluation.
+"""Strand simplification (tailor_warp.usd.curves), measured by its own Catmull-Rom evaluation.
 
 The curves are evaluated here from UsdGeom's definition (the catmullRom basis matrix, pinned
 phantom points P[-1] = 2 P[0] - P[1] and P[n] = 2 P[n-1] - P[n-2]), densely, and compared by
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from tailor_warp.hair.simplify import SCALP_TOLERANCE_M, kept_points, resampled, simplified
+from tailor_warp.usd.curves import SCALP_TOLERANCE_M, kept_points, resampled, simplified
 
 # UsdGeom's catmullRom basis (vstep 1), rows for t^3, t^2, t, 1
 CATMULL_ROM = 0.5 * np.array([[-1.0, 3.0, -3.0, 1.0], [2.0, -5.0, 4.0, -1.0], [-1.0, 0.0, 1.0, 0.0], [0.0, 2.0, 0.0, 0.0]])
