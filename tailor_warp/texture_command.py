@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--decal", help="an image (PNG with alpha) to place on the garment")
     parser.add_argument("--decal-at", choices=("chest", "back"), default="chest", help="where the decal goes")
     parser.add_argument("--decal-width-cm", type=float, default=20.0, help="decal width on the garment (cm)")
-    parser.add_argument("--size", type=int, help="texture side in texels (default: 10 texels per cm, within 5 %)")
+    parser.add_argument("--size", type=int, help="texture side in texels (default: 10 texels per cm, within 5 %%)")
     parser.add_argument("--format", choices=("png", "exr"), default="png", help="file format of the normal and roughness maps")
     parser.add_argument("--tx", action="store_true", help="also write mip-mapped .tx files with maketx (where installed)")
     parser.add_argument("--seed", type=int, default=None, help="random seed (default: the avatar's, else 0)")
