@@ -188,6 +188,17 @@ def simcheck_key(fabrics: Sequence[str], fit_keys: Sequence[Mapping[str, Any]], 
             "code": source_digest("tailor_warp.sim", "tailor_warp.layering")}
 
 
+def _recorded(stage_name: str, key_inputs: Mapping[str, Any], versions: Mapping[str, str] | None) -> dict[str, Any]:
+    """What an entry's key is the digest of (and what its ``_key.json`` records)."""
+    return {"stage": stage_name, "inputs": key_inputs, "versions": dict(versions or package_versions())}
+
+
+def is_cached(cache_dir: Path | str, stage_name: str, key_inputs: Mapping[str, Any],
+              versions: Mapping[str, str] | None = None) -> bool:
+    """Whether :func:`cached_stage` would serve ``stage_name``'s entry for ``key_inputs`` without computing it."""
+    return (Path(cache_dir) / stage_name / stage_key(_recorded(stage_name, key_inputs, versions))).is_dir()
+
+
 def cached_stage(
     cache_dir: Path | str,
     stage_name: str,
@@ -207,7 +218,7 @@ def cached_stage(
         raise ValueError(
             f"cache stage name {stage_name!r} is invalid: expected letters, digits, '_', '-' or '.', not starting with a symbol"
         )
-    recorded = {"stage": stage_name, "inputs": key_inputs, "versions": dict(versions or package_versions())}
+    recorded = _recorded(stage_name, key_inputs, versions)
     key = stage_key(recorded)
     stage_dir = ensure_writable_dir(Path(cache_dir) / stage_name)
     entry = stage_dir / key

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,6 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--samples", type=int, help="surface samples per fit iteration (default: 50000 on CUDA, 5000 on the CPU)")
     parser.add_argument("--frames", type=int, help="simcheck frames at 60 fps (default: 120, i.e. 2 s; a verdict needs at least 55)")
     parser.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when present)")
+    parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                        help="processes on the CPU: garments fitted side by side, simcheck's drape beside the hair, layers and "
+                             "previews (default: 2, or 1 on a one-core machine; ignored on CUDA)")
     parser.add_argument("--cache", metavar="DIR", help="stage cache folder (default: $TAILOR_CACHE_DIR or ~/.cache/tailor-warp)")
     parser.add_argument("--force", action="store_true", help="recompute every stage, ignoring the cache")
     parser.add_argument("--no-previews", action="store_true", help="skip the PNG previews")
@@ -49,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         fit_iterations=args.iters, fit_samples=args.samples, sim_frames=args.frames, device=args.device,
         cache_dir=args.cache, force=args.force, previews=not args.no_previews, progress=not args.json,
         settle=not args.no_settle, hair_density=args.hair_density, texture_backend=args.texture_backend,
-        texture_model=args.texture_model, layer_format="usda" if args.usda else "usdc",
+        texture_model=args.texture_model, layer_format="usda" if args.usda else "usdc", jobs=args.jobs,
     )
     if args.outfit is not None:
         from tailor_warp.outfit import generate_outfit

@@ -5,6 +5,12 @@ previews -> report.json. Each stage's result is kept in a content-keyed cache
 (:mod:`tailor_warp.cache`), so re-running with only one garment's spec changed rebuilds that
 garment alone and reuses the body and the other garments.
 
+With ``GenerateSettings.jobs`` above 1 on the CPU (Warp's CPU kernels run on one core), spawned
+helper processes compute what does not wait on the rest: every garment's fit after the first,
+beside the first, and simcheck's drape beside the hair, the layers and the previews (only the
+drape layer and the verdict wait for it). A helper writes its stage entry into the cache like the
+pipeline itself, so the results are the ones a single process computes.
+
 The output folder is written whole into a temporary folder beside it and renamed into place, so a
 failed run leaves the previous avatar (if any) untouched and never a half-written one.
 """
@@ -19,13 +25,16 @@ import shutil
 import time
 import uuid
 from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from functools import partial
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, TypeVar
 
 from tailor_warp import __version__
 from tailor_warp.atomic import ensure_writable_dir, write_json_atomic
-from tailor_warp.cache import body_key, cached_stage, fit_key, garment_key, package_versions, settle_key, simcheck_key
-from tailor_warp.errors import InvalidParameterError
+from tailor_warp.cache import body_key, cached_stage, fit_key, garment_key, is_cached, package_versions, settle_key, simcheck_key
+from tailor_warp.errors import InvalidParameterError, check_range
 from tailor_warp.spec import AvatarSpec, GarmentSpec
 
 log = logging.getLogger(__name__)
@@ -62,6 +71,9 @@ class GenerateSettings:
     previews: bool = True
     progress: bool = True
     layer_format: str = "usdc"  # the layers with bulk data as crate (usdc) or text (usda); the root is always text
+    # processes on the CPU: the pipeline's own and jobs - 1 helpers (see the module docstring);
+    # ignored on CUDA, where the stages are short and one process keeps the GPU
+    jobs: int = 1
 
 
 def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
@@ -73,6 +85,7 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
     The summary's ``ready`` says whether every garment passed simcheck.
     """
     settings = dataclasses.replace(settings or GenerateSettings(), **overrides)
+    check_range("generate", "jobs", settings.jobs, 1, 64)
     out_dir = Path(out_dir)
     ensure_writable_dir(out_dir.parent)
     cache_dir = Path(settings.cache_dir) if settings.cache_dir else DEFAULT_CACHE_DIR
@@ -88,43 +101,65 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
         log.info("%-9s %6.1f s%s", name, seconds[name], cached)
         return result
 
+    helpers = _Helpers(settings)
+    try:
+        summary = _generated(prompt, out_dir, seed, settings, cache_dir, stage, seconds, hits, helpers)
+    except BaseException:
+        helpers.close(wait=False)  # a helper still computing finishes its cache entry on its own
+        raise
+    helpers.close(wait=True)
+    return summary
+
+
+def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: GenerateSettings, cache_dir: Path,
+               stage: Callable[[str, Callable[[], Any]], Any], seconds: dict[str, float], hits: dict[str, bool],
+               helpers: _Helpers) -> dict[str, Any]:
+    """``generate``'s stages in order, timed by ``stage``, with ``helpers`` for what can run beside them."""
     spec, warnings = stage("parse", lambda: _spec(prompt, seed, settings))
     for warning in warnings:
         log.warning("parse: %s", warning)
 
     body_inputs = body_key(spec.body)
-    body = stage("body", lambda: _cached(cache_dir, "body", body_inputs, _build_body(spec), settings, hits))
+    body = stage("body", lambda: _cached(cache_dir, "body", body_inputs, partial(_built_body, spec), settings, hits))
 
     designs = [_design(g, settings.libraries) for g in spec.garments]
     garment_keys = [garment_key(g, design, settings.libraries, body_inputs, settings.device or "cpu")
                     for g, design in zip(spec.garments, designs)]
     garments = stage("garments", lambda: [
-        _cached(cache_dir, f"garments:{g.template}", key, _build_garment(g, design, body, settings), settings, hits)
+        _cached(cache_dir, f"garments:{g.template}", key, partial(_built_garment, g, design, body, settings), settings, hits)
         for g, design, key in zip(spec.garments, designs, garment_keys)
     ])
 
     fit_settings = _fit_settings(settings, spec.seed)
     fit_keys = [fit_key(g, key, settings.guidance, settings.model_dir, fit_settings) for g, key in zip(spec.garments, garment_keys)]
-    fits = stage("fit", lambda: [
-        _cached(cache_dir, f"fit:{g.template}", key, _fit(g, garment, body, fit_settings, settings), settings, hits)
-        for g, garment, key in zip(spec.garments, garments, fit_keys)
-    ])
+    fit_entries = [(f"fit:{g.template}", key, partial(_fitted, g, garment, body, fit_settings, settings if i == 0 else helpers.settings))
+                   for i, (g, garment, key) in enumerate(zip(spec.garments, garments, fit_keys))]
+    fits = stage("fit", lambda: helpers.cached_all(cache_dir, fit_entries, settings, hits))
     fitted, layering = stage("layering", lambda: _layered(spec.garments, [garment for garment, _ in fits], settings))
     settled_key = settle_key(spec.garments, fit_keys, fit_settings.device) if settings.settle else None
-    fitted, settle_report = (stage("settle", lambda: _cached(cache_dir, "settle", settled_key, _settle(fitted, body, settings), settings, hits))
+    fitted, settle_report = (stage("settle", lambda: _cached(cache_dir, "settle", settled_key, partial(_settled, fitted, body, settings),
+                                                             settings, hits))
                              if settings.settle else (fitted, None))
 
     textures = stage("texture", lambda: _texture(cache_dir, spec, body, fitted, settled_key or fit_keys, settings, hits))
     fitted = [dataclasses.replace(g, fabric=t.fabric) for g, t in zip(fitted, textures)]  # simcheck drapes this fabric
 
     sim_key = simcheck_key([g.fabric for g in fitted], fit_keys, settings.sim_frames, fit_settings.device, settled_key)
-    sim = stage("simcheck", lambda: _cached(cache_dir, "simcheck", sim_key, _simcheck(fitted, body, settings), settings, hits))
+    sim_later = helpers.cached_later(cache_dir, "simcheck", sim_key, partial(_simchecked, fitted, body, helpers.settings), settings, hits)
+
+    def simulated():
+        sim, took = sim_later()
+        seconds["simcheck"] = round(took, 3)
+        log.info("%-9s %6.1f s%s", "simcheck", seconds["simcheck"], " (1 of 1 cached)" if hits["simcheck"] else "")
+        return sim
 
     hair = stage("hair", lambda: _hair(cache_dir, spec, body_inputs, body, fitted, settled_key or fit_keys, fit_settings.device,
                                        settings, hits))
 
-    summary = stage("usd", lambda: _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], layering, sim,
-                                                 settings, seconds, hits, warnings, settle_report, hair, textures))
+    summary, sim = _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], layering, simulated, settings, seconds,
+                                 hits, warnings, settle_report, hair, textures)
+    for name in ("usd", "previews"):
+        log.info("%-9s %6.1f s", name, seconds[name])
     log.info("%s: %s -> %s", "READY" if summary["ready"] else "NOT READY", spec.prompt or "(spec)", out_dir / "avatar.usda")
     for failure in sim.report.failures():
         log.warning("simcheck: %s", failure)
@@ -144,28 +179,75 @@ def _spec(prompt: str | AvatarSpec, seed: int, settings: GenerateSettings) -> tu
 
 def _cached(cache_dir: Path, entry_name: str, key: dict, compute: Callable[[], Any], settings: GenerateSettings,
             hits: dict[str, bool]) -> Any:
-    """``compute()``'s result through the stage cache (pickled: the cache is local and ours).
+    """``compute()``'s result through the stage cache.
 
     ``entry_name`` is ``stage`` or ``stage:item``; ``hits[entry_name]`` records whether it was reused.
     """
+    result, hits[entry_name], _ = _cache_entry(cache_dir, entry_name, key, compute, settings.force)
+    return result
+
+
+def _cache_entry(cache_dir: Path, entry_name: str, key: dict, compute: Callable[[], Any], force: bool) -> tuple[Any, bool, float]:
+    """``compute()``'s result through the stage cache (pickled: the cache is local and ours), whether
+    the cache served it, and the seconds that took; a helper process runs this as it is."""
+    started = time.perf_counter()
 
     def store(folder: Path) -> None:
         with open(folder / "result.pickle", "wb") as f:
             pickle.dump(compute(), f, protocol=pickle.HIGHEST_PROTOCOL)
 
-    entry, hit = cached_stage(cache_dir, entry_name.split(":")[0], key, store, force=settings.force)
-    hits[entry_name] = hit
+    entry, hit = cached_stage(cache_dir, entry_name.split(":")[0], key, store, force=force)
     with open(entry / "result.pickle", "rb") as f:
-        return pickle.load(f)
+        return pickle.load(f), hit, time.perf_counter() - started
 
 
-def _build_body(spec: AvatarSpec) -> Callable[[], Any]:
-    def run():
-        from tailor_warp.body import build_body
+class _Helpers:
+    """``jobs - 1`` spawned processes (none on CUDA) that compute stage entries beside the pipeline.
 
-        return build_body(spec.body)
+    The pool starts on the first entry that is not cached. ``settings`` is what the helpers'
+    computations run with: without progress bars, which would cross the pipeline's own.
+    """
 
-    return run
+    def __init__(self, settings: GenerateSettings):
+        from tailor_warp.devices import resolve_device
+
+        self.workers = settings.jobs - 1 if resolve_device(settings.device) == "cpu" else 0
+        self.settings = dataclasses.replace(settings, progress=False) if self.workers else settings
+        self._pool: ProcessPoolExecutor | None = None
+
+    def cached_later(self, cache_dir: Path, entry_name: str, key: dict, compute: Callable[[], Any], settings: GenerateSettings,
+                     hits: dict[str, bool]) -> Callable[[], tuple[Any, float]]:
+        """A call returning ``_cached``'s result and the seconds it took: computed by a helper from now
+        on when there is one and the entry is not cached, else in this process when called."""
+        future: Future | None = None
+        if self.workers and (settings.force or not is_cached(cache_dir, entry_name.split(":")[0], key)):
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"))
+            future = self._pool.submit(_cache_entry, cache_dir, entry_name, key, compute, settings.force)
+
+        def collect() -> tuple[Any, float]:
+            result, hits[entry_name], seconds = (future.result() if future is not None
+                                                 else _cache_entry(cache_dir, entry_name, key, compute, settings.force))
+            return result, seconds
+
+        return collect
+
+    def cached_all(self, cache_dir: Path, entries: list[tuple[str, dict, Callable[[], Any]]], settings: GenerateSettings,
+                   hits: dict[str, bool]) -> list[Any]:
+        """``_cached`` of every ``(entry_name, key, compute)``: the first here, the others by the helpers meanwhile."""
+        later = [self.cached_later(cache_dir, *entry, settings, hits) for entry in entries[1:]]
+        first = [_cached(cache_dir, *entries[0], settings, hits)] if entries else []
+        return first + [collect()[0] for collect in later]
+
+    def close(self, wait: bool) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=wait, cancel_futures=True)
+
+
+def _built_body(spec: AvatarSpec):
+    from tailor_warp.body import build_body
+
+    return build_body(spec.body)
 
 
 def _design(garment: GarmentSpec, libraries: tuple[str, ...]) -> dict[str, Any]:
@@ -175,15 +257,12 @@ def _design(garment: GarmentSpec, libraries: tuple[str, ...]) -> dict[str, Any]:
     return {k: v for k, v in garment.fit.items() if k in find_template(garment.template, libraries).design}
 
 
-def _build_garment(garment: GarmentSpec, design: dict[str, Any], body, settings: GenerateSettings) -> Callable[[], Any]:
-    def run():
-        from tailor_warp.garments import build_garment
+def _built_garment(garment: GarmentSpec, design: dict[str, Any], body, settings: GenerateSettings):
+    from tailor_warp.garments import build_garment
 
-        built = build_garment(garment.template, body, design=design or None, library_dirs=settings.libraries,
-                              device=settings.device or "cpu")
-        return dataclasses.replace(built, fabric=garment.material)
-
-    return run
+    built = build_garment(garment.template, body, design=design or None, library_dirs=settings.libraries,
+                          device=settings.device or "cpu")
+    return dataclasses.replace(built, fabric=garment.material)
 
 
 def _fit_settings(settings: GenerateSettings, seed: int):
@@ -199,23 +278,20 @@ def _fit_settings(settings: GenerateSettings, seed: int):
     return FitSettings(**values)
 
 
-def _fit(garment_spec: GarmentSpec, garment, body, fit_settings, settings: GenerateSettings) -> Callable[[], Any]:
-    def run():
-        from tailor_warp.fit import fit_garment
+def _fitted(garment_spec: GarmentSpec, garment, body, fit_settings, settings: GenerateSettings):
+    """The fitted garment and its report (as a dict)."""
+    from tailor_warp.fit import fit_garment
 
-        guidance: Any = settings.guidance
-        if guidance == "ism":
-            from tailor_warp.fit.ism import ISMGuidance
+    guidance: Any = settings.guidance
+    if guidance == "ism":
+        from tailor_warp.fit.ism import ISMGuidance
 
-            if not settings.model_dir:
-                raise InvalidParameterError("guidance 'ism' needs a model: pass --model DIR, a local SD3 diffusers folder")
-            text = garment_spec.geometry_description or garment_spec.description
-            guidance = ISMGuidance.from_pretrained(settings.model_dir, text, device=fit_settings.device)
-        fitted, report = fit_garment(garment, body, garment_spec, guidance=guidance, settings=fit_settings,
-                                     progress=settings.progress)
-        return fitted, report.to_dict()
-
-    return run
+        if not settings.model_dir:
+            raise InvalidParameterError("guidance 'ism' needs a model: pass --model DIR, a local SD3 diffusers folder")
+        text = garment_spec.geometry_description or garment_spec.description
+        guidance = ISMGuidance.from_pretrained(settings.model_dir, text, device=fit_settings.device)
+    fitted, report = fit_garment(garment, body, garment_spec, guidance=guidance, settings=fit_settings, progress=settings.progress)
+    return fitted, report.to_dict()
 
 
 def _layered(specs: list[GarmentSpec], garments: list, settings: GenerateSettings) -> tuple[list, list[dict]]:
@@ -231,25 +307,19 @@ def _layered(specs: list[GarmentSpec], garments: list, settings: GenerateSetting
     return garments, [report.to_dict()]
 
 
-def _settle(garments, body, settings: GenerateSettings) -> Callable[[], Any]:
+def _settled(garments, body, settings: GenerateSettings):
     """The fitted garments re-flattened and settled on the body (``tailor_warp.sim.settle``), with its report."""
-    def run():
-        from tailor_warp.sim.settle import settle
+    from tailor_warp.sim.settle import settle
 
-        settled, report = settle(body, garments, device=settings.device, progress=settings.progress)
-        return settled, report.to_dict()
-
-    return run
+    settled, report = settle(body, garments, device=settings.device, progress=settings.progress)
+    return settled, report.to_dict()
 
 
-def _simcheck(garments, body, settings: GenerateSettings) -> Callable[[], Any]:
-    def run():
-        from tailor_warp.sim import DrapeSettings, simcheck
+def _simchecked(garments, body, settings: GenerateSettings):
+    from tailor_warp.sim import DrapeSettings, simcheck
 
-        drape = DrapeSettings() if settings.sim_frames is None else DrapeSettings(frames=settings.sim_frames)
-        return simcheck(body, garments, settings=drape, device=settings.device, progress=settings.progress)
-
-    return run
+    drape = DrapeSettings() if settings.sim_frames is None else DrapeSettings(frames=settings.sim_frames)
+    return simcheck(body, garments, settings=drape, device=settings.device, progress=settings.progress)
 
 
 def _hair(cache_dir: Path, spec: AvatarSpec, body_inputs: dict, body, garments, garment_inputs, device: str,
@@ -268,11 +338,14 @@ def _hair(cache_dir: Path, spec: AvatarSpec, body_inputs: dict, body, garments, 
     return _cached(cache_dir, "hair", key, run, settings, hits)
 
 
-def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, layering: list[dict], sim,
-                  settings: GenerateSettings,
-                  seconds: dict[str, float], hits: dict[str, bool], warnings: list[str],
-                  settle_report: dict | None = None, hair=None, textures=None) -> dict[str, Any]:
-    """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``."""
+def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, layering: list[dict], simulated: Callable[[], Any],
+                  settings: GenerateSettings, seconds: dict[str, float], hits: dict[str, bool], warnings: list[str],
+                  settle_report: dict | None = None, hair=None, textures=None) -> tuple[dict[str, Any], Any]:
+    """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``; the
+    summary and simcheck's result.
+
+    ``simulated()`` returns simcheck's result; it is asked for only after every layer and preview
+    that does not need it (``seconds["usd"]`` leaves out the wait)."""
     from tailor_warp.body import write_avatar
     from tailor_warp.sim.fabrics import fabric_named  # the preset the texture stage settled: its numbers go in the layer
     from tailor_warp.usd.avatar import author_asset_info
@@ -289,27 +362,29 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
         for garment_spec, garment in zip(spec.garments, garments):
             color = garment_spec.colors_rgb[0] if garment_spec.colors_rgb else None
             write_garment_layer(avatar, garment, **({"color": color} if color else {}), fabric=fabric_named(garment.fabric))
-        if sim.positions:
-            write_drape_layer(avatar, sim.positions, sim.vertex_strain, sim.fps)
         if hair is not None:
             from tailor_warp.hair import write_hair_layer
 
             write_hair_layer(avatar, hair, body)
-        errors = validation_errors(avatar)
-        if errors:  # our own writers broke the contract: a bug, not bad input
-            raise RuntimeError(f"the avatar written to {out_dir} fails USD validation: {errors}")
-        seconds["usd"] = round(time.perf_counter() - started, 3)
+        writing = time.perf_counter() - started
         started = time.perf_counter()
         if settings.previews:
+            from tailor_warp.hair.preview import preview_strands
             from tailor_warp.preview import avatar_meshes, render_previews
 
             colors = [g.colors_rgb[0] if g.colors_rgb else None for g in spec.garments]
-            from tailor_warp.hair.preview import preview_strands
-
             albedos = [t.albedo for t in textures] if textures else None
             render_previews(avatar_meshes(body, garments, colors, albedos), scratch / "previews", device=settings.device,
                             strands=preview_strands(hair) if hair is not None else None)
         seconds["previews"] = round(time.perf_counter() - started, 3)
+        sim = simulated()
+        started = time.perf_counter()
+        if sim.positions:
+            write_drape_layer(avatar, sim.positions, sim.vertex_strain, sim.fps)
+        errors = validation_errors(avatar)
+        if errors:  # our own writers broke the contract: a bug, not bad input
+            raise RuntimeError(f"the avatar written to {out_dir} fails USD validation: {errors}")
+        seconds["usd"] = round(writing + time.perf_counter() - started, 3)
         summary = {
             "prompt": spec.prompt,
             "seed": spec.seed,
@@ -333,7 +408,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
         _replace_folder(scratch, out_dir)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
-    return summary
+    return summary, sim
 
 
 def _texture(cache_dir: Path, spec: AvatarSpec, body, garments, garment_inputs, settings: GenerateSettings,

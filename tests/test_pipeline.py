@@ -10,12 +10,15 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import pickle
+import shutil
 
+import numpy as np
 import pytest
 from pxr import Sdf, Usd, UsdGeom
 
 from tailor_warp.cli import main
-from tailor_warp.errors import TailorError
+from tailor_warp.errors import InvalidParameterError, TailorError
 from tailor_warp.pipeline import GenerateSettings, generate
 from tailor_warp.spec import AvatarSpec, BodySpec, GarmentSpec
 from tailor_warp.usd.stage import listed_layers, validation_errors
@@ -96,6 +99,37 @@ def test_force_recomputes_every_stage(first, cache_dir, tmp_path):
     summary = generate(dataclasses.replace(_outfit(), garments=_outfit().garments[:1]), tmp_path / "forced", seed=3,
                        settings=settings)
     assert not any(summary["cached"].values())
+
+
+def test_helper_processes_make_the_avatar_one_process_makes(first, cache_dir, tmp_path):
+    """jobs=2: the trousers' fit and simcheck's drape run in a spawned helper while this process
+    fits the t-shirt and writes the layers; fitted points and every check value are the ones the
+    single-process run of the same outfit computed."""
+    _out, alone = first
+    helped = tmp_path / "cache"
+    shutil.copytree(cache_dir / "body", helped / "body")  # the body is not what runs in a helper
+    summary = generate(_outfit(), tmp_path / "helped", seed=3, settings=GenerateSettings(cache_dir=str(helped), jobs=2, **QUICK))
+    assert not any(summary["cached"][k] for k in ("fit:tshirt", "fit:trousers", "simcheck"))  # computed here, not served
+    entries = sorted((helped / "fit").iterdir())
+    assert len(entries) == 2
+    for entry in entries:
+        (mine, _), (theirs, _) = (pickle.loads((folder / entry.name / "result.pickle").read_bytes())
+                                  for folder in (helped / "fit", cache_dir / "fit"))
+        np.testing.assert_allclose(mine.vertices, theirs.vertices, atol=1e-6)
+
+    def values(report):
+        return {(g["name"], c["name"]): c["value"] for g in report["simcheck"]["garments"] for c in g["checks"]}
+
+    assert values(summary).keys() == values(alone).keys()
+    for name, value in values(alone).items():
+        assert values(summary)[name] == pytest.approx(value, rel=1e-5, abs=1e-9), name
+    assert summary["ready"] == alone["ready"] and summary["seconds"]["simcheck"] > 0
+
+
+def test_jobs_out_of_range_are_bad_input_before_any_stage(tmp_path):
+    with pytest.raises(InvalidParameterError, match=r"jobs=0.0 is out of range: expected a number in \[1, 64\]"):
+        generate(_outfit(), tmp_path / "x", settings=GenerateSettings(cache_dir=str(tmp_path / "cache"), jobs=0, **QUICK))
+    assert not (tmp_path / "cache").exists() and not (tmp_path / "x").exists()
 
 
 def test_failed_run_leaves_the_earlier_avatar_untouched(first, cache_dir):
