@@ -7,8 +7,10 @@ garment alone and reuses the body and the other garments.
 
 With ``GenerateSettings.jobs`` above 1 on the CPU (Warp's CPU kernels run on one core), spawned
 helper processes compute what does not wait on the rest: every garment's fit after the first,
-beside the first, and simcheck's drape beside the hair, the layers and the previews (only the
-drape layer and the verdict wait for it). A helper writes its stage entry into the cache like the
+beside the first, and simcheck's drape beside the texture, the hair, the layers and the previews
+(only the drape layer and the verdict wait for it). While helpers run, torch keeps to one thread
+in each process: idle OpenMP threads spin, and on a machine with a core a process they would
+take the other process's core. A helper writes its stage entry into the cache like the
 pipeline itself, so the results are the ones a single process computes.
 
 The output folder is written whole into a temporary folder beside it and renamed into place, so a
@@ -17,14 +19,16 @@ failed run leaves the previous avatar (if any) untouched and never a half-writte
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import importlib
 import logging
 import os
 import pickle
 import shutil
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from functools import partial
 from multiprocessing import get_context
@@ -102,6 +106,7 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
         return result
 
     helpers = _Helpers(settings)
+    helpers.start()
     try:
         summary = _generated(prompt, out_dir, seed, settings, cache_dir, stage, seconds, hits, helpers)
     except BaseException:
@@ -125,10 +130,9 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
     designs = [_design(g, settings.libraries) for g in spec.garments]
     garment_keys = [garment_key(g, design, settings.libraries, body_inputs, settings.device or "cpu")
                     for g, design in zip(spec.garments, designs)]
-    garments = stage("garments", lambda: [
-        _cached(cache_dir, f"garments:{g.template}", key, partial(_built_garment, g, design, body, settings), settings, hits)
-        for g, design, key in zip(spec.garments, designs, garment_keys)
-    ])
+    garment_entries = [(f"garments:{g.template}", key, partial(_built_garment, g, design, body, settings))
+                       for g, design, key in zip(spec.garments, designs, garment_keys)]
+    garments = stage("garments", lambda: helpers.cached_all(cache_dir, garment_entries, settings, hits))
 
     fit_settings = _fit_settings(settings, spec.seed)
     fit_keys = [fit_key(g, key, settings.guidance, settings.model_dir, fit_settings) for g, key in zip(spec.garments, garment_keys)]
@@ -141,10 +145,11 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
                                                              settings, hits))
                              if settings.settle else (fitted, None))
 
-    textures = stage("texture", lambda: _texture(cache_dir, spec, body, fitted, settled_key or fit_keys, settings, hits))
-    fitted = [dataclasses.replace(g, fabric=t.fabric) for g, t in zip(fitted, textures)]  # simcheck drapes this fabric
+    from tailor_warp.texture.stage import texture_fabrics
 
-    sim_key = simcheck_key([g.fabric for g in fitted], fit_keys, settings.sim_frames, fit_settings.device, settled_key)
+    fabrics = texture_fabrics(spec.garments, spec.seed)  # the fabric the texture settles is the one simcheck drapes
+    fitted = [dataclasses.replace(g, fabric=fabric) for g, fabric in zip(fitted, fabrics)]
+    sim_key = simcheck_key(fabrics, fit_keys, settings.sim_frames, fit_settings.device, settled_key)
     sim_later = helpers.cached_later(cache_dir, "simcheck", sim_key, partial(_simchecked, fitted, body, helpers.settings), settings, hits)
 
     def simulated():
@@ -153,11 +158,14 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
         log.info("%-9s %6.1f s%s", "simcheck", seconds["simcheck"], " (1 of 1 cached)" if hits["simcheck"] else "")
         return sim
 
-    hair = stage("hair", lambda: _hair(cache_dir, spec, body_inputs, body, fitted, settled_key or fit_keys, fit_settings.device,
-                                       settings, hits))
-
-    summary, sim = _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], layering, simulated, settings, seconds,
-                                 hits, warnings, settle_report, hair, textures)
+    with helpers.one_torch_thread():
+        textures = stage("texture", lambda: _texture(cache_dir, spec, body, fitted, settled_key or fit_keys, settings, hits))
+        if [t.fabric for t in textures] != fabrics:
+            raise RuntimeError(f"the texture stage settled fabrics {[t.fabric for t in textures]}, simcheck drapes {fabrics}")
+        hair = stage("hair", lambda: _hair(cache_dir, spec, body_inputs, body, fitted, settled_key or fit_keys, fit_settings.device,
+                                           settings, hits))
+        summary, sim = _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], layering, simulated, settings, seconds,
+                                     hits, warnings, settle_report, hair, textures)
     for name in ("usd", "previews"):
         log.info("%-9s %6.1f s", name, seconds[name])
     log.info("%s: %s -> %s", "READY" if summary["ready"] else "NOT READY", spec.prompt or "(spec)", out_dir / "avatar.usda")
@@ -204,8 +212,9 @@ def _cache_entry(cache_dir: Path, entry_name: str, key: dict, compute: Callable[
 class _Helpers:
     """``jobs - 1`` spawned processes (none on CUDA) that compute stage entries beside the pipeline.
 
-    The pool starts on the first entry that is not cached. ``settings`` is what the helpers'
-    computations run with: without progress bars, which would cross the pipeline's own.
+    :meth:`start` spawns them and has them import the stages' packages while the body is built.
+    ``settings`` is what the helpers' computations run with: without progress bars, which would
+    cross the pipeline's own.
     """
 
     def __init__(self, settings: GenerateSettings):
@@ -220,9 +229,7 @@ class _Helpers:
         """A call returning ``_cached``'s result and the seconds it took: computed by a helper from now
         on when there is one and the entry is not cached, else in this process when called."""
         future: Future | None = None
-        if self.workers and (settings.force or not is_cached(cache_dir, entry_name.split(":")[0], key)):
-            if self._pool is None:
-                self._pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"))
+        if self._pool is not None and (settings.force or not is_cached(cache_dir, entry_name.split(":")[0], key)):
             future = self._pool.submit(_cache_entry, cache_dir, entry_name, key, compute, settings.force)
 
         def collect() -> tuple[Any, float]:
@@ -236,12 +243,48 @@ class _Helpers:
                    hits: dict[str, bool]) -> list[Any]:
         """``_cached`` of every ``(entry_name, key, compute)``: the first here, the others by the helpers meanwhile."""
         later = [self.cached_later(cache_dir, *entry, settings, hits) for entry in entries[1:]]
-        first = [_cached(cache_dir, *entries[0], settings, hits)] if entries else []
+        with self.one_torch_thread():
+            first = [_cached(cache_dir, *entries[0], settings, hits)] if entries else []
         return first + [collect()[0] for collect in later]
+
+    @contextlib.contextmanager
+    def one_torch_thread(self) -> Iterator[None]:
+        """torch on one thread in this process while a helper is running (the module docstring says why)."""
+        if self._pool is None:
+            yield
+            return
+        import torch
+
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            yield
+        finally:
+            torch.set_num_threads(threads)
+
+    def start(self) -> None:
+        if self.workers:
+            import warp as wp
+
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"), initializer=_helper_started,
+                                             initargs=(logging.getLogger().level, wp.config.log_level))
 
     def close(self, wait: bool) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=wait, cancel_futures=True)
+
+
+def _helper_started(level: int, warp_level: int) -> None:
+    """A helper process logs as its parent (the root logger's level and Warp's), runs torch on one
+    thread, and imports what the stages it may be given import."""
+    import torch
+    import warp as wp
+
+    torch.set_num_threads(1)
+    logging.basicConfig(level=level, format="%(message)s")
+    wp.config.log_level = warp_level
+    for module in ("tailor_warp.garments", "tailor_warp.fit", "tailor_warp.sim.simcheck"):
+        importlib.import_module(module)
 
 
 def _built_body(spec: AvatarSpec):

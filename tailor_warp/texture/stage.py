@@ -121,6 +121,15 @@ class TexturedGarment:
         return {name: getattr(self, name).astype(np.float32) / 255.0 for name in ("albedo", *DATA_MAP_COLOR_SPACES)}
 
 
+def texture_fabrics(specs: list, seed: int = 0) -> list[str]:
+    """The fabric :func:`texture_garments` settles for each garment of ``specs`` when no ``designs``
+    override them (the material of the design the spec asks for), known before any map is drawn, so
+    simcheck can drape it while the maps are painted."""
+    from tailor_warp.texture.design import design_for
+
+    return [design_for(spec, seed + index).material for index, spec in enumerate(specs)]
+
+
 def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backend: str = "procedural",
                      model_dir: str | None = None, body=None, designs: list[FabricDesign] | None = None,
                      device: str | None = None, size: int | None = None, diffusion=None) -> list[TexturedGarment]:
