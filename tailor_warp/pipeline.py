@@ -160,8 +160,6 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
 
     with helpers.one_torch_thread():
         textures = stage("texture", lambda: _texture(cache_dir, spec, body, fitted, settled_key or fit_keys, settings, hits))
-        if [t.fabric for t in textures] != fabrics:
-            raise RuntimeError(f"the texture stage settled fabrics {[t.fabric for t in textures]}, simcheck drapes {fabrics}")
         hair = stage("hair", lambda: _hair(cache_dir, spec, body_inputs, body, fitted, settled_key or fit_keys, fit_settings.device,
                                            settings, hits))
         summary, sim = _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], layering, simulated, settings, seconds,
@@ -223,6 +221,7 @@ class _Helpers:
         self.workers = settings.jobs - 1 if resolve_device(settings.device) == "cpu" else 0
         self.settings = dataclasses.replace(settings, progress=False) if self.workers else settings
         self._pool: ProcessPoolExecutor | None = None
+        self._submitted: list[Future] = []
 
     def cached_later(self, cache_dir: Path, entry_name: str, key: dict, compute: Callable[[], Any], settings: GenerateSettings,
                      hits: dict[str, bool]) -> Callable[[], tuple[Any, float]]:
@@ -231,6 +230,7 @@ class _Helpers:
         future: Future | None = None
         if self._pool is not None and (settings.force or not is_cached(cache_dir, entry_name.split(":")[0], key)):
             future = self._pool.submit(_cache_entry, cache_dir, entry_name, key, compute, settings.force)
+            self._submitted.append(future)
 
         def collect() -> tuple[Any, float]:
             result, hits[entry_name], seconds = (future.result() if future is not None
@@ -249,8 +249,8 @@ class _Helpers:
 
     @contextlib.contextmanager
     def one_torch_thread(self) -> Iterator[None]:
-        """torch on one thread in this process while a helper is running (the module docstring says why)."""
-        if self._pool is None:
+        """torch on one thread in this process while a helper is computing (the module docstring says why)."""
+        if all(future.done() for future in self._submitted):
             yield
             return
         import torch

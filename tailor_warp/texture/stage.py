@@ -121,13 +121,18 @@ class TexturedGarment:
         return {name: getattr(self, name).astype(np.float32) / 255.0 for name in ("albedo", *DATA_MAP_COLOR_SPACES)}
 
 
-def texture_fabrics(specs: list, seed: int = 0) -> list[str]:
-    """The fabric :func:`texture_garments` settles for each garment of ``specs`` when no ``designs``
-    override them (the material of the design the spec asks for), known before any map is drawn, so
-    simcheck can drape it while the maps are painted."""
+def spec_designs(specs: list, seed: int = 0) -> list[FabricDesign]:
+    """The design each garment of ``specs`` asks for, the ``index``-th drawn with ``seed + index``."""
     from tailor_warp.texture.design import design_for
 
-    return [design_for(spec, seed + index).material for index, spec in enumerate(specs)]
+    return [design_for(spec, seed + index) for index, spec in enumerate(specs)]
+
+
+def texture_fabrics(specs: list, seed: int = 0) -> list[str]:
+    """The fabric :func:`texture_garments` settles for each garment of ``specs`` when no ``designs``
+    override them (their designs' materials), known before any map is drawn, so simcheck can
+    drape it while the maps are painted."""
+    return [design.material for design in spec_designs(specs, seed)]
 
 
 def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backend: str = "procedural",
@@ -146,7 +151,6 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
     """
     import time
 
-    from tailor_warp.texture.design import design_for
     from tailor_warp.texture.metrics import mirror_error, seam_discontinuity
 
     if backend not in BACKENDS:
@@ -155,10 +159,10 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
         raise InvalidParameterError("texture backend 'diffusers' needs --texture-model DIR: expected a local SDXL + "
                                     "depth ControlNet folder")
     pipeline = _diffusion_pipeline(model_dir, device) if backend == "diffusers" else None
+    designs = designs or spec_designs(specs, seed)
     out = []
-    for index, (spec, garment) in enumerate(zip(specs, garments)):
+    for index, (spec, garment, design) in enumerate(zip(specs, garments, designs)):
         started = time.perf_counter()
-        design = designs[index] if designs else design_for(spec, seed + index)
         texture = texture_garment(garment, design, size, device)
         albedo, coverage, views = texture.fabric.albedo, 1.0, 0
         if pipeline is not None:
