@@ -31,8 +31,9 @@ from tailor_warp.mesh import triangle_strain
 from tailor_warp.sewing import SeamEdges, garment_seams, seam_length_mismatch
 from tailor_warp.types import Garment
 
-ARAP_ITERATIONS = 60  # local-global sweeps of each panel's free solve; its strain stops falling well before
-SEWN_ITERATIONS = 100  # sweeps of the joint solve with the seams
+ARAP_ITERATIONS = 20  # local-global sweeps of each panel alone: a start for the joint solve, which refines it
+SEWN_ITERATIONS = 40  # accelerated sweeps of the joint solve with the seams
+ANDERSON_DEPTH = 5  # earlier steps the joint solve's acceleration combines
 # a sewn edge's length error weighs as much as the same relative shape error of this many triangles:
 # enough to hold both sides within micrometres without stiffening the solve
 SEAM_WEIGHT = 1000.0
@@ -112,14 +113,25 @@ def _local_frames(points3d: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, 
     return area, np.concatenate([-(g12[:, :1] + g12[:, 1:]), g12], axis=1)
 
 
+def _rotation(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+
+
 def _slack_targets(jacobian: np.ndarray, slack: float) -> np.ndarray:
-    """The closest matrices (F, 2, 2) to ``jacobian`` (3D frame -> pattern) whose singular values
-    lie in [1, 1 + slack]: a rotation where slack is 0 (ARAP's local step), else a pattern that
-    may be up to ``slack`` larger than the 3D triangle in any direction but never smaller."""
-    u, sigma, vt = np.linalg.svd(jacobian)
-    flip = np.linalg.det(u @ vt) < 0  # a reflection is no pattern: turn the smaller axis instead
-    u[flip, :, 1] *= -1
-    return u @ (np.clip(sigma, 1.0, 1.0 + slack)[:, :, None] * vt)
+    """The closest matrices (F, 2, 2) to ``jacobian`` (3D frame -> pattern) with positive
+    determinant and singular values in [1, 1 + slack]: a rotation where slack is 0 (ARAP's local
+    step), else a pattern up to ``slack`` larger than the 3D triangle in any direction but never
+    smaller. The SVD of a 2 x 2 matrix in closed form, ``J = R(phi) diag(s1, s2) R(theta)`` with
+    ``s2`` negative for a reflection (Blinn), so a reflected triangle's target turns its smaller axis."""
+    e = 0.5 * (jacobian[:, 0, 0] + jacobian[:, 1, 1])
+    f = 0.5 * (jacobian[:, 0, 0] - jacobian[:, 1, 1])
+    g = 0.5 * (jacobian[:, 1, 0] + jacobian[:, 0, 1])
+    h = 0.5 * (jacobian[:, 1, 0] - jacobian[:, 0, 1])
+    q, r = np.hypot(e, h), np.hypot(f, g)
+    a1, a2 = np.arctan2(g, f), np.arctan2(h, e)
+    scale = np.clip(np.stack([q + r, q - r], -1), 1.0, 1.0 + slack)
+    return _rotation(0.5 * (a2 + a1)) @ (scale[:, :, None] * _rotation(0.5 * (a2 - a1)))
 
 
 def sewn_arap(points: np.ndarray, uv_faces: np.ndarray, start: np.ndarray, seams: SeamEdges, slack: float,
@@ -146,17 +158,46 @@ def sewn_arap(points: np.ndarray, uv_faces: np.ndarray, start: np.ndarray, seams
     regular = 1e-4 * float(stiffness.diagonal().mean())
     system = (stiffness + regular * identity(n)).tocsc()
     solve = factorized(system)
-    uv = np.array(start, dtype=np.float64)
-    for _ in range(iterations):
+    n_edges = len(seams.a)
+
+    def local_step(uv: np.ndarray) -> tuple[float, np.ndarray]:
+        """The energy ``uv`` leaves against its own targets (each triangle's :func:`_slack_targets`,
+        each sewn edge at the mean length of its two sides, in its own direction), and the
+        global step's right-hand side for those targets."""
         jacobian = np.einsum("fkc,fkd->fcd", uv[uv_faces], grads)  # (F, 2 pattern, 2 frame)
-        targets = _slack_targets(jacobian, slack)  # (F, 2, 2)
+        targets = _slack_targets(jacobian, slack).transpose(0, 2, 1).reshape(-1, 2)  # rows as grad's
         edge = difference @ uv
         length = np.linalg.norm(edge, axis=1)
-        common = 0.5 * (length[: len(seams.a)] + length[len(seams.a):])
-        edge_target = edge / np.maximum(length, 1e-12)[:, None] * np.concatenate([common, common])[:, None]
-        rhs = (grad.T @ (weight[:, None] * targets.transpose(0, 2, 1).reshape(2 * f, 2))
-               + seam_weight * (difference.T @ edge_target) + regular * uv)
-        uv = np.column_stack([solve(rhs[:, 0]), solve(rhs[:, 1])])
+        common = np.tile(0.5 * (length[:n_edges] + length[n_edges:]), 2)
+        edge_target = edge / np.maximum(length, 1e-12)[:, None] * common[:, None]
+        energy = np.sum(weight[:, None] * (grad @ uv - targets) ** 2) + seam_weight * np.sum((edge - edge_target) ** 2)
+        return float(energy), grad.T @ (weight[:, None] * targets) + seam_weight * (difference.T @ edge_target)
+
+    def global_step(uv: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        rhs = rhs + regular * uv
+        return np.column_stack([solve(rhs[:, 0]), solve(rhs[:, 1])])
+
+    # local/global converges slowly on garments of 10^4 triangles: Anderson acceleration over the
+    # last ANDERSON_DEPTH steps, kept only where it lowers the energy (Peng et al. 2018), does in
+    # 40 sweeps better than 100 plain ones
+    uv = np.array(start, dtype=np.float64)
+    energy, rhs = local_step(uv)
+    steps, residuals = [], []
+    for _ in range(iterations):
+        step = global_step(uv, rhs)
+        steps.append(step.ravel())
+        residuals.append(step.ravel() - uv.ravel())
+        candidate = step
+        if len(steps) > 1:
+            d_residual = np.diff(np.array(residuals[-ANDERSON_DEPTH - 1:]), axis=0).T
+            d_step = np.diff(np.array(steps[-ANDERSON_DEPTH - 1:]), axis=0).T
+            theta = np.linalg.lstsq(d_residual, residuals[-1], rcond=None)[0]
+            candidate = (steps[-1] - d_step @ theta).reshape(uv.shape)
+        candidate_energy, candidate_rhs = local_step(candidate)
+        if candidate is not step and candidate_energy >= energy:  # the plain step always lowers it
+            candidate, (candidate_energy, candidate_rhs) = step, local_step(step)
+            steps, residuals = steps[-1:], residuals[-1:]
+        uv, energy, rhs = candidate, candidate_energy, candidate_rhs
     return uv
 
 

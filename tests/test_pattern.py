@@ -150,6 +150,26 @@ def test_one_panel_flattens_as_libigl_arap_does():
     assert np.abs(strain[0]).max() < 0.25 * np.abs(before).max()  # the top view was far from it
 
 
+def test_the_local_step_is_the_closest_allowed_shape():
+    """Against LAPACK's SVD: proper triangles get their singular values clipped into [1, 1 + slack];
+    a reflected one gets a proper target no farther than turning its smaller axis would give."""
+    from tailor_warp.flatten import _slack_targets
+
+    jacobian = np.random.default_rng(0).normal(size=(2000, 2, 2))
+    proper = np.linalg.det(jacobian) > 0
+    u, sigma, vt = np.linalg.svd(jacobian)
+    for slack in (0.0, 0.05):
+        ours = _slack_targets(jacobian, slack)
+        clipped = u @ (np.clip(sigma, 1.0, 1.0 + slack)[:, :, None] * vt)
+        np.testing.assert_allclose(ours[proper], clipped[proper], atol=1e-12)
+        turned = u.copy()
+        turned[:, :, 1] *= -1
+        turned = turned @ (np.clip(sigma, 1.0, 1.0 + slack)[:, :, None] * vt)
+        assert (np.linalg.det(ours) > 0).all()
+        farther = np.linalg.norm(jacobian - ours, axis=(1, 2)) - np.linalg.norm(jacobian - turned, axis=(1, 2))
+        assert farther[~proper].max() < 1e-12
+
+
 def test_flattening_a_doubly_curved_garment_sews_both_sides_of_every_seam_to_one_length():
     g = dome()
     seams = garment_seams(g)
