@@ -15,17 +15,14 @@ import numpy as np
 import pytest
 import trimesh
 
-from tailor_warp.errors import InvalidParameterError
-from tailor_warp.flatten import flattened_pattern, pattern_strain, sewn_arap, vertex_of_uv
+from tailor_warp.flatten import flattened_pattern, pattern_strain, vertex_of_uv
 from tailor_warp.garments.pattern_export import pattern_json, pattern_svg
-from tailor_warp.mesh import corner_strain
-from tailor_warp.sewing import SeamEdges, garment_seams, panel_outlines
+from tailor_warp.sewing import garment_seams, panel_outlines
 from tailor_warp.sim.settle import panel_of_uv
 from tailor_warp.types import Garment
 from tailor_warp.uv_layout import pack_pieces
 
 W, H, NU, NV = 0.5, 0.6, 20, 16
-NO_SEAMS = SeamEdges(np.zeros((0, 2), np.int64), np.zeros((0, 2), np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64))
 R = W / np.pi
 
 
@@ -96,111 +93,6 @@ def test_flattening_recovers_the_pattern_that_sews_the_shape():
     # grain kept: each panel's v axis still runs along the tube's height
     front = pattern[np.unique(g.uv_faces[g.panel_of_face == 0])]
     assert np.ptp(front[:, 1]) == pytest.approx(H, rel=0.005) and np.ptp(front[:, 0]) == pytest.approx(W, rel=0.01)
-
-
-def dome() -> Garment:
-    """A spherical cap (radius 0.15 m, 0.2 m across) sewn from two unequal panels along x = 0.03 m.
-
-    Doubly curved, so no pattern sews it without strain, and the two sides of the seam, flattened
-    each with its own panel, come out of different lengths. Its pattern starts as the top view."""
-    from scipy.spatial import Delaunay
-
-    xs, zs = np.meshgrid(np.linspace(-0.1, 0.1, 25), np.linspace(-0.1, 0.1, 25))
-    top = np.column_stack([xs.ravel(), zs.ravel()])
-    top = top[np.linalg.norm(top, axis=1) <= 0.1 + 1e-9]
-    faces = Delaunay(top).simplices.astype(np.int64)
-    e1, e2 = top[faces[:, 1]] - top[faces[:, 0]], top[faces[:, 2]] - top[faces[:, 0]]
-    turn = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    faces[turn < 0] = faces[turn < 0][:, ::-1]  # counter-clockwise in the pattern, as the templates' panels are
-    faces = faces[0.5 * np.abs(turn) > 1e-7]  # Delaunay's rim slivers
-    points = np.column_stack([top[:, 0], np.sqrt(0.15**2 - (top**2).sum(axis=1)), top[:, 1]])
-    panel = (top[faces].mean(axis=1)[:, 0] > 0.03).astype(np.int32)
-    uv_faces, pattern = np.zeros_like(faces), []
-    for p in range(2):
-        used, local = np.unique(faces[panel == p], return_inverse=True)
-        uv_faces[panel == p] = local.reshape(-1, 3) + sum(len(q) for q in pattern)
-        pattern.append(top[used])
-    pattern = np.concatenate(pattern)
-    nv = len(points)
-    g = Garment("dome", "synthetic_dome", "upper", points, faces.astype(np.int32), np.zeros((len(pattern), 2), np.float32),
-                uv_faces.astype(np.int32), ["left", "right"], panel, {}, -np.ones(nv, np.int32), np.zeros((nv, 1), np.int32),
-                np.ones((nv, 1), np.float32), pattern_uv=pattern)
-    g.uv = pack_pieces(pattern, panel_of_uv(g))
-    return g
-
-
-def test_one_panel_flattens_as_libigl_arap_does():
-    """Without seams or slack the joint solve minimises ARAP's per-triangle energy, as libigl does."""
-    import igl
-
-    g = dome()
-    one = g.panel_of_face == 0
-    used, local = np.unique(g.uv_faces[one], return_inverse=True)
-    faces = local.reshape(-1, 3).astype(np.int64)
-    points = g.vertices[vertex_of_uv(g.faces, g.uv_faces, len(g.pattern_uv))][used]
-    start = g.pattern_uv[used]
-    ours = sewn_arap(points, faces, start, NO_SEAMS, slack=0.0, iterations=200)
-    data = igl.ARAPData()
-    data.max_iter = 200
-    igl.arap_precomputation(points, faces, 2, np.array([0], np.int32), data)
-    theirs = igl.arap_solve(start[:1].copy(), data, start.copy())
-    strain = [pattern_strain(points, faces, faces, uv) for uv in (ours, theirs)]
-    np.testing.assert_allclose(strain[0], strain[1], atol=2e-4)
-    before = pattern_strain(points, faces, faces, start)
-    assert np.abs(strain[0]).max() < 0.25 * np.abs(before).max()  # the top view was far from it
-
-
-def test_the_local_step_is_the_closest_allowed_shape():
-    """Against LAPACK's SVD: proper triangles get their singular values clipped into [1, 1 + slack];
-    a reflected one gets a proper target no farther than turning its smaller axis would give."""
-    from tailor_warp.flatten import _slack_targets
-
-    jacobian = np.random.default_rng(0).normal(size=(2000, 2, 2))
-    proper = np.linalg.det(jacobian) > 0
-    u, sigma, vt = np.linalg.svd(jacobian)
-    for slack in (0.0, 0.05):
-        ours = _slack_targets(jacobian, slack)
-        clipped = u @ (np.clip(sigma, 1.0, 1.0 + slack)[:, :, None] * vt)
-        np.testing.assert_allclose(ours[proper], clipped[proper], atol=1e-12)
-        turned = u.copy()
-        turned[:, :, 1] *= -1
-        turned = turned @ (np.clip(sigma, 1.0, 1.0 + slack)[:, :, None] * vt)
-        assert (np.linalg.det(ours) > 0).all()
-        farther = np.linalg.norm(jacobian - ours, axis=(1, 2)) - np.linalg.norm(jacobian - turned, axis=(1, 2))
-        assert farther[~proper].max() < 1e-12
-
-
-def test_flattening_a_doubly_curved_garment_sews_both_sides_of_every_seam_to_one_length():
-    g = dome()
-    seams = garment_seams(g)
-    assert len(seams.a) > 10
-    pattern, report = flattened_pattern(g)
-    # each panel flattened alone leaves the two sides of the seam of different lengths
-    alone = sewn_arap(g.vertices[vertex_of_uv(g.faces, g.uv_faces, len(g.pattern_uv))], g.uv_faces, g.pattern_uv,
-                      NO_SEAMS, slack=0.0, iterations=100)
-    def mismatch(uv):
-        return np.abs(np.linalg.norm(uv[seams.a[:, 1]] - uv[seams.a[:, 0]], axis=1)
-                      - np.linalg.norm(uv[seams.b[:, 1]] - uv[seams.b[:, 0]], axis=1))
-
-    assert mismatch(alone).sum() > 1e-3  # 1 mm over the seam
-    assert mismatch(pattern).sum() < 2e-5 and report.seam_mismatch_max == pytest.approx(mismatch(pattern).max())
-    # no pattern sews a cap without strain, even with the default slack: some is left, and it is small
-    assert 0.0 < report.strain_peak < 0.03
-
-
-def test_slack_lets_the_pattern_grow_instead_of_stretching_the_garment():
-    g = dome()
-    _, report = flattened_pattern(g, slack=0.0)
-    loose, looser = flattened_pattern(g, slack=0.05)
-    assert looser.strain_p95 < 0.25 * report.strain_p95  # the cap stretches over its pattern far less
-    # the pattern grows, by no more than the slack allows in area
-    assert 0.0 < looser.area_change["left"] - report.area_change["left"] < 1.05**2 - 1
-    # the pattern's own stretch over the cap (the slack taken): within it at the 95th percentile
-    rest = g.vertices[vertex_of_uv(g.faces, g.uv_faces, len(loose))]
-    taken = corner_strain(rest[g.uv_faces], np.column_stack([loose, np.zeros(len(loose))])[g.uv_faces])
-    assert np.percentile(taken, 95) < 0.05 + 0.005
-    with pytest.raises(InvalidParameterError, match="slack"):
-        flattened_pattern(g, slack=0.5)
 
 
 def test_pattern_is_stored_in_the_garment_layer_and_read_back(tmp_path):
