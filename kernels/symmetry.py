@@ -78,7 +78,7 @@ def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray, grid: wp.Has
 
     ``bounds`` is the (2, 3) bounding box of the points and their mirror images. The grid cell is
     ``CELL_SPACINGS`` times the mean point spacing on a surface of ``area`` (the surface the points
-    lie on), or of the box's own surface when that is not known, which overestimates an open
+    lie on); without it, the mean spacing on the box's own surface, which overestimates an open
     garment's several times and makes every query scan more candidates. Any cell gives the exact
     neighbour. ``grid`` (from :func:`mirror_grid`) and ``out`` (int32, one per point) let a caller
     keep every buffer: a CUDA graph replays into the buffers it was captured with.

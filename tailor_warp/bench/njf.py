@@ -141,6 +141,7 @@ class WarpStep:
 
     def __init__(self, gv, gf, bv, bf, cylinders, device: str, eps: float) -> None:
         import torch
+        import trimesh
 
         from tailor_warp import kernels as K
 
@@ -152,8 +153,7 @@ class WarpStep:
         extent = np.abs(gv).max(0)
         self.box = 1.5 * np.stack([-extent, extent])  # as the fit does: no read-back of the points per step
         self.grid = K.mirror_grid(device)  # as the fit does: one hash grid, rebuilt each step, cells from the area
-        corners = gv[gf]
-        self.area = 0.5 * float(np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1).sum())
+        self.area = float(trimesh.triangles.area(gv[gf]).sum())
         self.capturable = self.system.capturable
 
     def initial_jacobians(self):

@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 import torch
+import trimesh
 
 from tailor_warp.devices import resolve_device
 from tailor_warp.errors import CheckFailedError, InvalidMeshError, InvalidParameterError, unknown_name_error
@@ -151,8 +152,7 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     extent = np.abs(normalized).max(0)
     symmetry_box = 1.5 * np.stack([-extent, extent])
     grid = mirror_grid(device) if symmetric else None  # rebuilt in place each iteration, as a CUDA graph needs
-    corners = normalized[garment.faces]
-    area = 0.5 * float(np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1).sum())
+    area = float(trimesh.triangles.area(normalized[garment.faces]).sum())  # sizes the mirror grid's cells
 
     def step(it: int | torch.Tensor) -> dict[str, torch.Tensor]:
         """One iteration: the losses at the current Jacobians, then an Adam step; returns the
