@@ -24,6 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
                         help="processes on the CPU: garments fitted side by side, simcheck's drape beside the hair, layers and "
                              "previews (default: 2, or 1 on a one-core machine; ignored on CUDA)")
+    parser.add_argument("--fit-one-by-one", action="store_true",
+                        help="on CUDA, fit the garments one after another instead of together in one CUDA graph")
     parser.add_argument("--cache", metavar="DIR", help="stage cache folder (default: $TAILOR_CACHE_DIR or ~/.cache/tailor-warp)")
     parser.add_argument("--force", action="store_true", help="recompute every stage, ignoring the cache")
     parser.add_argument("--no-previews", action="store_true", help="skip the PNG previews")
@@ -54,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
         cache_dir=args.cache, force=args.force, previews=not args.no_previews, progress=not args.json,
         settle=not args.no_settle, hair_density=args.hair_density, texture_backend=args.texture_backend,
         texture_model=args.texture_model, layer_format="usda" if args.usda else "usdc", jobs=args.jobs,
+        fit_together=not args.fit_one_by_one,
     )
     if args.outfit is not None:
         from tailor_warp.outfit import generate_outfit

@@ -11,7 +11,8 @@ beside the first, and simcheck's drape beside the texture, the hair, the layers 
 (only the drape layer and the verdict wait for it). While helpers run, torch keeps to one thread
 in each process: idle OpenMP threads spin, and on a machine with a core a process they would
 take the other process's core. A helper writes its stage entry into the cache like the
-pipeline itself, so the results are the ones a single process computes.
+pipeline itself, so the results are the ones a single process computes. On CUDA there are no
+helpers; the garments' fits iterate together instead (``GenerateSettings.fit_together``).
 
 The output folder is written whole into a temporary folder beside it and renamed into place, so a
 failed run leaves the previous avatar (if any) untouched and never a half-written one.
@@ -30,7 +31,7 @@ import time
 import uuid
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
-from functools import partial
+from functools import cache, partial
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, TypeVar
@@ -78,6 +79,9 @@ class GenerateSettings:
     # processes on the CPU: the pipeline's own and jobs - 1 helpers (see the module docstring);
     # ignored on CUDA, where the stages are short and one process keeps the GPU
     jobs: int = 1
+    # on CUDA, the garments not yet cached are fitted together (tailor_warp.fit.fit_garments): one
+    # CUDA graph runs every garment's iteration; the measure guidance only, ISM keeps one model at a time
+    fit_together: bool = True
 
 
 def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
@@ -136,8 +140,7 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
 
     fit_settings = _fit_settings(settings, spec.seed)
     fit_keys = [fit_key(g, key, settings.guidance, settings.model_dir, fit_settings) for g, key in zip(spec.garments, garment_keys)]
-    fit_entries = [(f"fit:{g.template}", key, partial(_fitted, g, garment, body, fit_settings, settings if i == 0 else helpers.settings))
-                   for i, (g, garment, key) in enumerate(zip(spec.garments, garments, fit_keys))]
+    fit_entries = _fit_entries(cache_dir, spec.garments, garments, body, fit_keys, fit_settings, settings, helpers)
     fits = stage("fit", lambda: helpers.cached_all(cache_dir, fit_entries, settings, hits))
     fitted, layering = stage("layering", lambda: _layered(spec.garments, [garment for garment, _ in fits], settings))
     settled_key = settle_key(spec.garments, fit_keys, fit_settings.device) if settings.settle else None
@@ -335,6 +338,31 @@ def _fitted(garment_spec: GarmentSpec, garment, body, fit_settings, settings: Ge
         guidance = ISMGuidance.from_pretrained(settings.model_dir, text, device=fit_settings.device)
     fitted, report = fit_garment(garment, body, garment_spec, guidance=guidance, settings=fit_settings, progress=settings.progress)
     return fitted, report.to_dict()
+
+
+def _fit_entries(cache_dir: Path, specs: list[GarmentSpec], garments: list, body, fit_keys: list[dict], fit_settings,
+                 settings: GenerateSettings, helpers: _Helpers) -> list[tuple[str, dict, Callable[[], Any]]]:
+    """The fit stage's cache entries ``(entry_name, key, compute)``, one per garment.
+
+    With ``settings.fit_together`` on CUDA, the first entry computed fits every garment the cache
+    does not hold, together, and each of those entries takes its garment's share."""
+    entries = [(f"fit:{g.template}", key, partial(_fitted, g, garment, body, fit_settings, settings if i == 0 else helpers.settings))
+               for i, (g, garment, key) in enumerate(zip(specs, garments, fit_keys))]
+    missing = [i for i, key in enumerate(fit_keys) if settings.force or not is_cached(cache_dir, "fit", key)]
+    if not (settings.fit_together and fit_settings.device.startswith("cuda") and settings.guidance == "measure" and len(missing) > 1):
+        return entries
+
+    @cache
+    def together() -> list[tuple[Any, dict]]:
+        from tailor_warp.fit import fit_garments
+
+        items = [(garments[i], specs[i], "measure") for i in missing]
+        return [(fitted, report.to_dict()) for fitted, report in fit_garments(items, body, fit_settings, settings.progress)]
+
+    def share(j: int) -> tuple[Any, dict]:
+        return together()[j]
+
+    return [(name, key, partial(share, missing.index(i)) if i in missing else compute) for i, (name, key, compute) in enumerate(entries)]
 
 
 def _layered(specs: list[GarmentSpec], garments: list, settings: GenerateSettings) -> tuple[list, list[dict]]:

@@ -9,7 +9,7 @@ import torch
 from scipy.spatial import cKDTree
 
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
-from tailor_warp.fit import FitSettings, blocking_cylinders, fit_garment, normalization, resolve_targets
+from tailor_warp.fit import FitSettings, blocking_cylinders, fit_garment, fit_garments, normalization, resolve_targets
 from tailor_warp.fit.measure import GarmentMeasures, MeasureGuidance, _arc_position
 from tailor_warp.fit.report import (
     flipped_faces,
@@ -315,6 +315,42 @@ def test_cuda_graph_fit_replays_the_eager_iterations(body):
     assert np.abs(fits[True][0].vertices - fits[False][0].vertices).max() < 5e-5
     for name, loss in fits[False][1].final_losses.items():
         assert fits[True][1].final_losses[name] == pytest.approx(loss, rel=1e-3, abs=1e-6), name
+
+
+def _two_skirts(body):
+    """A knee skirt and a longer, wider one, with different targets: ``(garment, spec, guidance)`` items."""
+    m = body.measurements
+    r = m["hip_circumference"] / (2 * np.pi)
+    long = tube(m["waist_height"] + 0.02, m["knee_height"] - 0.15, (r * 1.2, r * 1.0), (r * 1.6, r * 1.4), segments=48, rings=36)
+    return [(skirt(body), GarmentSpec(category="lower", template="tube", fit={"length": "knee", "ease": "loose"}), "measure"),
+            (long, GarmentSpec(category="lower", template="tube", fit={"length": "midi"}), "measure")]
+
+
+def test_garments_fitted_together_on_the_cpu_are_each_fitted_as_alone(body):
+    items = _two_skirts(body)
+    settings = FitSettings(iterations=4, samples=500, device="cpu")
+    together = fit_garments(items, body, settings)
+    assert [len(g.vertices) for g, _ in together] == [len(g.vertices) for g, _, _ in items]
+    for (garment, spec, guidance), (fitted, report) in zip(items, together):
+        alone, alone_report = fit_garment(garment, body, spec, guidance, settings=settings)
+        np.testing.assert_array_equal(fitted.vertices, alone.vertices)
+        assert report.final_losses == alone_report.final_losses
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_garments_fitted_together_in_one_cuda_graph_end_where_each_alone_ends(body):
+    """Two garments iterated side by side, a stream each, in one captured CUDA graph, end where
+    each garment's own fit ends (within the atomic float sums' last bits, as the graph test)."""
+    items = _two_skirts(body)
+    settings = FitSettings(iterations=30, device="cuda:0")
+    together = fit_garments(items, body, settings)
+    for (garment, spec, guidance), (fitted, report) in zip(items, together):
+        alone, alone_report = fit_garment(garment, body, spec, guidance, settings=settings)
+        assert report.cuda_graph and alone_report.cuda_graph
+        assert np.abs(alone.vertices - garment.vertices).max() > 1e-3  # 30 iterations did change the garment
+        assert np.abs(fitted.vertices - alone.vertices).max() < 5e-5
+        for name, loss in alone_report.final_losses.items():
+            assert report.final_losses[name] == pytest.approx(loss, rel=1e-3, abs=1e-6), name
 
 
 def test_samples_default_to_the_papers_on_cuda_and_fewer_on_the_cpu():

@@ -5,11 +5,13 @@
 #   retail   reinstall our wheel from .dev/gpu after a code change (carry .dev/gpu again)
 #   tests    the device-parametrized kernel and drape tests on cuda:0
 #   fitgraph the CUDA-graph fit's tests, then bench fit replayed from the graph and with --eager
+#   together an outfit's garments fitted together in one CUDA graph against one after another (bench fit)
 #   ism      one ISM fit iteration at SD3.5-medium size and the 600-iteration projection; pack.sh --all
 #   njf sim vbd fit ncu   the benchmarks (ncu: DRAM bytes and kernel time of one 40k-vertex NJF step)
 #   generate the whole pipeline on CUDA, twice (the first compiles the kernels); pack.sh --all
 #   warm, batch  Anny's model built there and the kernels compiled, then `tailor bench batch --generate`
 #            through the local pool and Ray on the one GPU (EXECUTORS, AVATARS); pack.sh --all
+#   avatar   after warm: one avatar with its garments fitted together, then one with them fitted one by one
 # Each stage writes its output under $OUT.
 export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
@@ -32,6 +34,12 @@ fitgraph)  # the fit replayed from one CUDA graph: its CUDA tests (body from the
     $REPO/tests/test_kernels.py $REPO/tests/test_fit.py -k cuda -p pickled_body -q -p no:cacheprovider --rootdir=$REPO) 2>&1 | tail -60 | tee $OUT/fitgraph_tests.txt
   for mode in "" --eager; do
     timeout 150 python3 $R fit --device cuda $mode 2>&1 | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/fit.jsonl
+  done ;;
+together)
+  timeout 300 python3 $R fit --device cuda --template tshirt,trousers 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/fit_together.jsonl ;;
+avatar)
+  for mode in "" --fit-one-by-one; do
+    eval timeout 200 $T bench generate --device cuda --json $mode 2>&1 | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/generate.jsonl
   done ;;
 tests)
   REPO=$PWD; (cd /tmp && timeout 300 python3 -m pytest $REPO/tests/test_kernels.py $REPO/tests/test_sim.py -k "cuda or relaxed" -q -p no:cacheprovider --rootdir=$REPO) 2>&1 | tail -25 | tee $OUT/tests.txt ;;

@@ -9,15 +9,25 @@ that compiles the Warp kernels. On the CPU the fit itself runs torch on one thre
 CPU backend. ``seconds_per_iteration`` divides the whole time by the
 iteration count, so it includes the setup; ``iterations_seconds`` is the iterations alone. On CUDA
 the iterations replay one captured CUDA graph (``cuda_graph``) unless ``--eager``.
+
+With several templates (``--template tshirt,trousers``) each is fitted alone, then all of them
+together (:func:`tailor_warp.fit.fit_garments`: on CUDA one graph runs every garment's iteration);
+the row has both wall times (reports included), their ratio and the largest difference between
+the two fits' vertices.
+On the CPU the garments are fitted one after another either way.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
+
+import numpy as np
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--template", default="tshirt", help="template to fit (default: %(default)s)")
+    parser.add_argument("--template", default="tshirt",
+                        help="template to fit, or several comma-separated to time them fitted together (default: %(default)s)")
     parser.add_argument("--iterations", type=int, default=600, help="iterations (default: %(default)s)")
     parser.add_argument("--samples", type=int, help="surface samples per iteration (default: 50000 on CUDA, 5000 on the CPU)")
     parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA when available)")
@@ -27,22 +37,53 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def measure(args: argparse.Namespace) -> dict:
     from tailor_warp.body import build_body
     from tailor_warp.devices import resolve_device
-    from tailor_warp.fit import FitSettings, fit_garment
-    from tailor_warp.garments import build_garment
-    from tailor_warp.spec import GarmentSpec
+    from tailor_warp.fit import FitSettings, fit_garment, fit_garments
 
     device = resolve_device(args.device)
     body = build_body()
-    garment = build_garment(args.template, body, device=device)
+    items = [_item(template, body, device) for template in args.template.split(",")]
+    fit_garments(items, body, settings=FitSettings(iterations=2, samples=1000, device=device))  # compile
+    settings = FitSettings(iterations=args.iterations, samples=args.samples, device=device, cuda_graph=not args.eager)
+    started = time.perf_counter()
+    alone = [fit_garment(garment, body, spec, guidance, settings=settings) for garment, spec, guidance in items]
+    seconds_alone = time.perf_counter() - started
+    if len(items) == 1:
+        return _row(*alone[0], device)
+    started = time.perf_counter()
+    together = fit_garments(items, body, settings=settings)
+    seconds_together = time.perf_counter() - started
+    return {
+        "templates": [g.template for g, _ in alone],
+        "vertices": [len(g.vertices) for g, _ in alone],
+        "iterations": settings.iterations,
+        "samples": alone[0][1].samples,
+        "device": device,
+        "cuda_graph": together[0][1].cuda_graph,
+        "seconds_one_by_one": round(seconds_alone, 3),
+        "seconds_together": round(seconds_together, 3),
+        "together_speedup": round(seconds_alone / seconds_together, 2),
+        # the same fits: on CUDA they differ by the atomic float sums' order only
+        "max_vertex_difference_mm": round(max(float(np.abs(a.vertices - b.vertices).max()) for (a, _), (b, _) in zip(alone, together))
+                                          * 1000.0, 4),
+        "rows": [_row(g, r, device) for g, r in together],
+    }
+
+
+def _item(template: str, body, device: str):
+    """``(garment, garment_spec, "measure")`` for ``template`` on ``body``, with a hem and sleeve target where it has them."""
+    from tailor_warp.garments import build_garment
+    from tailor_warp.spec import GarmentSpec
+
+    garment = build_garment(template, body, device=device)
     fit = {}
     if any(k.startswith("hem") for k in garment.boundaries):
         fit["length"] = "hip" if garment.category == "upper" else "knee"
     if any(k.startswith("cuff") for k in garment.boundaries):
         fit["sleeve"] = "elbow"
-    spec = GarmentSpec(category=garment.category, template=garment.template, fit=fit)
-    fit_garment(garment, body, spec, settings=FitSettings(iterations=2, samples=1000, device=device))  # compile
-    settings = FitSettings(iterations=args.iterations, samples=args.samples, device=device, cuda_graph=not args.eager)
-    _, report = fit_garment(garment, body, spec, settings=settings)
+    return garment, GarmentSpec(category=garment.category, template=garment.template, fit=fit), "measure"
+
+
+def _row(garment, report, device: str) -> dict:
     return {
         "template": garment.template,
         "vertices": len(garment.vertices),

@@ -20,7 +20,7 @@ import contextlib
 import dataclasses
 import logging
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from typing import Protocol
 
 import numpy as np
@@ -98,6 +98,21 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
     ``loss(vertices, faces, iteration, iterations)`` method, such as
     :class:`tailor_warp.fit.ism.ISMGuidance`. L_sym is on when ``garment_spec.symmetric_geometry``.
     """
+    return fit_garments([(garment, garment_spec, guidance)], body, settings, progress)[0]
+
+
+def fit_garments(items: Sequence[tuple[Garment, GarmentSpec, str | Guidance]], body: Body, settings: FitSettings | None = None,
+                 progress: bool = False) -> list[tuple[Garment, FitReport]]:
+    """Each ``(garment, garment_spec, guidance)`` of ``items`` fitted to ``body``, as by :func:`fit_garment`.
+
+    On CUDA the garments iterate together: each garment's iteration runs on a stream of its own
+    and, when every garment's iteration can be captured, one CUDA graph holds all of them, so an
+    iteration of the whole outfit is one launch and one garment's short kernels fill the GPU
+    beside the other's. The garments share nothing but the body, so each ends where its own fit
+    would (up to the GPU's atomic float sums). On the CPU, where Warp runs one thread, they are
+    fitted one after another, each exactly as alone. A report's ``seconds`` is its garment's
+    setup and readback plus the iterations' time, which on CUDA the garments share.
+    """
     settings = settings or FitSettings()
     if settings.iterations < 0:
         raise InvalidParameterError(f"fit iterations {settings.iterations} is negative: expected 0 or more")
@@ -105,101 +120,161 @@ def fit_garment(garment: Garment, body: Body, garment_spec: GarmentSpec, guidanc
         raise InvalidParameterError(f"fit samples {settings.samples} is not positive: expected at least 1")
     if settings.symmetry not in ("vertices", "samples"):
         raise InvalidParameterError(f"symmetry points {settings.symmetry!r} are unknown: expected 'vertices' or 'samples'")
-    if garment.category not in GARMENT_CATEGORIES:
-        raise unknown_name_error("garment category", garment.category, GARMENT_CATEGORIES)
-    if not np.isfinite(garment.vertices).all():
-        raise InvalidMeshError(f"garment {garment.name!r} has NaN or infinite vertices: expected finite coordinates")
+    for garment, _, _ in items:
+        if garment.category not in GARMENT_CATEGORIES:
+            raise unknown_name_error("garment category", garment.category, GARMENT_CATEGORIES)
+        if not np.isfinite(garment.vertices).all():
+            raise InvalidMeshError(f"garment {garment.name!r} has NaN or infinite vertices: expected finite coordinates")
     device = resolve_device(settings.device)
     settings = dataclasses.replace(settings, samples=settings.samples_on(device))
-    started = time.perf_counter()
+    groups = [list(items)] if device.startswith("cuda") else [[item] for item in items]
+    results = []
+    for group in groups:
+        fits = [_GarmentFit(garment, body, spec, guidance, settings, device) for garment, spec, guidance in group]
+        looping = time.perf_counter()
+        outputs = _iterate(fits, settings, device, progress)
+        shared = time.perf_counter() - looping
+        results += [fit.result(shared, losses) for fit, losses in zip(fits, outputs)]
+    return results
 
-    template = np.asarray(garment.vertices, dtype=np.float64)
-    center, scale = normalization(template)
-    body_mesh_m = body_mesh(body.vertices, body.faces, device=device)
-    measures = GarmentMeasures(garment, body, body_mesh_m, device=device)
-    before = {k: float(v) for k, v in measures.measure(torch.as_tensor(template, device=device), seed=settings.seed).items()}
-    targets = resolve_targets(garment_spec.fit, body, before, garment.design, as_modelled=not garment.design)
-    if isinstance(guidance, str):
-        if guidance != "measure":
-            raise InvalidParameterError(f"guidance {guidance!r} is not built in: expected 'measure' or a guidance object (ISMGuidance)")
-        guide: Guidance = MeasureGuidance(measures, targets, center, scale)
-        guidance_name = "measure"
-        weight = MEASURE_WEIGHT if settings.lambda_guidance is None else settings.lambda_guidance
-    else:
-        guide, guidance_name = guidance, type(guidance).__name__
-        weight = 1.0 if settings.lambda_guidance is None else settings.lambda_guidance
 
-    normalized = (template - center) / scale
-    ends, directions, radii, _ = blocking_cylinders(body, garment.category)
-    blockers = cylinders((ends - center) / scale, directions, radii / scale)
-    body_n = body_mesh((body.vertices - center) / scale, body.faces, device=device)
-    system = poisson_system(normalized, garment.faces, device=device)
-    topology = surface_topology(normalized, garment.faces, device=device)
-    faces = torch.as_tensor(garment.faces, dtype=torch.int64, device=device)
-    jacobians = jacobians_from_vertices(system, torch.as_tensor(normalized, dtype=torch.float32, device=device))
-    jacobians = jacobians.detach().requires_grad_(True)
-    # The Poisson solve keeps the garment's centroid, so without a free translation a longer hem
-    # would have to push the waistband up by half the change (and a skirt's waist into L_blk).
-    translation = torch.zeros(3, dtype=torch.float32, device=device, requires_grad=settings.free_translation)
-    captured = settings.cuda_graph and device.startswith("cuda") and system.capturable and getattr(guide, "capturable", False)
-    optimizer = torch.optim.Adam([jacobians, translation] if settings.free_translation else [jacobians], lr=settings.lr,
-                                 capturable=captured)
-    symmetric = garment_spec.symmetric_geometry
-    # the vertex Chamfer is exact only on a mesh that is its own mirror image (every vertex has a partner)
-    mirror_vertices = settings.symmetry == "vertices" and bool((np.asarray(garment.mirror) >= 0).all())
-    # L_sym's neighbour search box, fixed so no iteration reads the points back: the template's
-    # box (it spans [-1, 1]) with room for the fit to grow it by half
-    extent = np.abs(normalized).max(0)
-    symmetry_box = 1.5 * np.stack([-extent, extent])
-    grid = mirror_grid(device) if symmetric else None  # rebuilt in place each iteration, as a CUDA graph needs
-    area = float(trimesh.triangles.area(normalized[garment.faces]).sum())  # sizes the mirror grid's cells
+class _GarmentFit:
+    """One garment's fit: its frame, losses and optimized variables, one :meth:`step` per
+    iteration, and :meth:`result` at the end."""
 
-    def step(it: int | torch.Tensor) -> dict[str, torch.Tensor]:
+    def __init__(self, garment: Garment, body: Body, garment_spec: GarmentSpec, guidance: str | Guidance,
+                 settings: FitSettings, device: str):
+        started = time.perf_counter()
+        self.garment, self.body, self.settings = garment, body, settings
+        template = np.asarray(garment.vertices, dtype=np.float64)
+        self.center, self.scale = normalization(template)
+        center, scale = self.center, self.scale
+        body_mesh_m = body_mesh(body.vertices, body.faces, device=device)
+        measures = GarmentMeasures(garment, body, body_mesh_m, device=device)
+        before = {k: float(v) for k, v in measures.measure(torch.as_tensor(template, device=device), seed=settings.seed).items()}
+        self.targets = resolve_targets(garment_spec.fit, body, before, garment.design, as_modelled=not garment.design)
+        if isinstance(guidance, str):
+            if guidance != "measure":
+                raise InvalidParameterError(f"guidance {guidance!r} is not built in: expected 'measure' or a guidance object (ISMGuidance)")
+            self.guide: Guidance = MeasureGuidance(measures, self.targets, center, scale)
+            self.guidance_name = "measure"
+            self.weight = MEASURE_WEIGHT if settings.lambda_guidance is None else settings.lambda_guidance
+        else:
+            self.guide, self.guidance_name = guidance, type(guidance).__name__
+            self.weight = 1.0 if settings.lambda_guidance is None else settings.lambda_guidance
+
+        normalized = (template - center) / scale
+        ends, directions, radii, _ = blocking_cylinders(body, garment.category)
+        self.blockers_m = (ends, directions, radii)
+        self.blockers = cylinders((ends - center) / scale, directions, radii / scale)
+        self.body_n = body_mesh((body.vertices - center) / scale, body.faces, device=device)
+        self.system = poisson_system(normalized, garment.faces, device=device)
+        self.topology = surface_topology(normalized, garment.faces, device=device)
+        self.faces = torch.as_tensor(garment.faces, dtype=torch.int64, device=device)
+        jacobians = jacobians_from_vertices(self.system, torch.as_tensor(normalized, dtype=torch.float32, device=device))
+        self.jacobians = jacobians.detach().requires_grad_(True)
+        # The Poisson solve keeps the garment's centroid, so without a free translation a longer hem
+        # would have to push the waistband up by half the change (and a skirt's waist into L_blk).
+        self.translation = torch.zeros(3, dtype=torch.float32, device=device, requires_grad=settings.free_translation)
+        self.capturable = (settings.cuda_graph and device.startswith("cuda") and self.system.capturable
+                           and getattr(self.guide, "capturable", False))
+        self.optimizer: torch.optim.Adam | None = None  # made by start(), once the fit knows whether it is captured
+        self.captured = False
+        self.symmetric = garment_spec.symmetric_geometry
+        # the vertex Chamfer is exact only on a mesh that is its own mirror image (every vertex has a partner)
+        self.mirror_vertices = settings.symmetry == "vertices" and bool((np.asarray(garment.mirror) >= 0).all())
+        # L_sym's neighbour search box, fixed so no iteration reads the points back: the template's
+        # box (it spans [-1, 1]) with room for the fit to grow it by half
+        extent = np.abs(normalized).max(0)
+        self.symmetry_box = 1.5 * np.stack([-extent, extent])
+        self.grid = mirror_grid(device) if self.symmetric else None  # rebuilt in place each iteration, as a CUDA graph needs
+        self.area = float(trimesh.triangles.area(normalized[garment.faces]).sum())  # sizes the mirror grid's cells
+        self.setup_seconds = time.perf_counter() - started
+
+    def start(self, captured: bool) -> None:
+        """The optimizer, built for replay from a CUDA graph when ``captured``."""
+        params = [self.jacobians, self.translation] if self.settings.free_translation else [self.jacobians]
+        self.optimizer = torch.optim.Adam(params, lr=self.settings.lr, capturable=captured)
+        self.captured = captured
+
+    def vertices(self) -> torch.Tensor:
+        """The garment's normalized vertices at the current Jacobians."""
+        return vertices_from_jacobians(self.system, self.jacobians) + self.translation
+
+    def step(self, it: int | torch.Tensor) -> dict[str, torch.Tensor]:
         """One iteration: the losses at the current Jacobians, then an Adam step; returns the
         weighted terms and their sum."""
-        v = vertices_from_jacobians(system, jacobians) + translation
-        points, _, _ = sample_surface(v, faces, settings.samples, seed=settings.seed * 1_000_003 + it)
+        s = self.settings
+        v = self.vertices()
+        points, _, _ = sample_surface(v, self.faces, s.samples, seed=s.seed * 1_000_003 + it)
         terms = {
-            "guidance": weight * guide.loss(v, faces, it, settings.iterations),
-            "coll": settings.lambda_coll * collision_loss(points, body_n, eps=settings.eps),
-            "blk": settings.lambda_blk * blocking_loss(points, blockers),
-            "lap": settings.lambda_lap * laplacian_loss(v, topology, kind=settings.laplacian),
-            "nc": settings.lambda_nc * normal_consistency_loss(v, topology),
-            "angle": settings.lambda_angle * angle_barrier_loss(v, topology, settings.angle_barrier_deg),
+            "guidance": self.weight * self.guide.loss(v, self.faces, it, s.iterations),
+            "coll": s.lambda_coll * collision_loss(points, self.body_n, eps=s.eps),
+            "blk": s.lambda_blk * blocking_loss(points, self.blockers),
+            "lap": s.lambda_lap * laplacian_loss(v, self.topology, kind=s.laplacian),
+            "nc": s.lambda_nc * normal_consistency_loss(v, self.topology),
+            "angle": s.lambda_angle * angle_barrier_loss(v, self.topology, s.angle_barrier_deg),
         }
-        if symmetric:
-            terms["sym"] = settings.lambda_sym * symmetry_loss(v if mirror_vertices else points, bounds=symmetry_box, grid=grid,
-                                                                 area=area)
+        if self.symmetric:
+            terms["sym"] = s.lambda_sym * symmetry_loss(v if self.mirror_vertices else points, bounds=self.symmetry_box,
+                                                        grid=self.grid, area=self.area)
         loss = sum(terms.values())
-        optimizer.zero_grad(set_to_none=True)
+        self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        optimizer.step()
+        self.optimizer.step()
         return {"loss": loss.detach(), **{k: t.detach() for k, t in terms.items()}}
 
+    def result(self, iterations_seconds: float, outputs: dict[str, torch.Tensor]) -> tuple[Garment, FitReport]:
+        """The fitted garment and its report, after ``iterations_seconds`` of iterations ending at ``outputs``."""
+        started = time.perf_counter()
+        with torch.no_grad():
+            fitted_n = self.vertices().double().cpu().numpy()
+        fitted = dataclasses.replace(self.garment, vertices=fitted_n * self.scale + self.center)
+        seconds = self.setup_seconds + iterations_seconds + time.perf_counter() - started
+        report = _report(self.garment, fitted, self.body, self.blockers_m, self.targets, self.symmetric, self.guidance_name,
+                         self.settings, (seconds, iterations_seconds), {k: float(t) for k, t in outputs.items() if k != "loss"},
+                         self.captured)
+        return fitted, report
+
+
+def _iterate(fits: list[_GarmentFit], settings: FitSettings, device: str, progress: bool) -> list[dict[str, torch.Tensor]]:
+    """``settings.iterations`` iterations of every fit, side by side; each fit's last outputs."""
+    captured = all(fit.capturable for fit in fits)
+    for fit in fits:
+        fit.start(captured)
+    streams = [torch.cuda.Stream(device=device) for _ in fits] if len(fits) > 1 else None
+
+    def step(it: int | torch.Tensor) -> list[dict[str, torch.Tensor]]:
+        """Every fit's iteration; with several (on CUDA), each on a stream of its own forked from
+        and joined back to the current one (inside a capture, the graph's branches)."""
+        if streams is None:
+            return [fits[0].step(it)]
+        here = torch.cuda.current_stream(device)
+        outputs = []
+        for fit, stream in zip(fits, streams):
+            stream.wait_stream(here)
+            with torch.cuda.stream(stream):
+                outputs.append(fit.step(it))
+        for stream in streams:
+            here.wait_stream(stream)
+        return outputs
+
     steps = graph_steps(step, settings.iterations, device) if captured else map(step, range(settings.iterations))
-    outputs: dict[str, torch.Tensor] = {}
+    outputs: list[dict[str, torch.Tensor]] = [{} for _ in fits]
+    names = ", ".join(fit.garment.name for fit in fits)
     cpu_threads = 1 if device == "cpu" else None
-    looping = time.perf_counter()
-    with progress_bar(f"fitting {garment.name}", settings.iterations, progress) as advance, _torch_threads(cpu_threads):
+    with progress_bar(f"fitting {names}", settings.iterations, progress) as advance, _torch_threads(cpu_threads):
         for it, outputs in enumerate(steps):
             # Reading the loss waits for the device, which on CUDA would stall every iteration's
             # launches; look every DIVERGENCE_CHECK_EVERY iterations (the first one included).
-            checked = it % DIVERGENCE_CHECK_EVERY == 0 or it == settings.iterations - 1
-            if checked and not torch.isfinite(outputs["loss"]):
-                # a failed check (exit 3), not bad input: the garment and spec were valid, the fit did not hold
-                raise CheckFailedError(f"fit of {garment.name!r} diverged by iteration {it} (loss {outputs['loss'].item()}): "
-                                       "check the garment is roughly aligned with the body")
+            if it % DIVERGENCE_CHECK_EVERY == 0 or it == settings.iterations - 1:
+                for fit, out in zip(fits, outputs):
+                    if not torch.isfinite(out["loss"]):
+                        # a failed check (exit 3), not bad input: the garment and spec were valid, the fit did not hold
+                        raise CheckFailedError(f"fit of {fit.garment.name!r} diverged by iteration {it} (loss {out['loss'].item()}): "
+                                               "check the garment is roughly aligned with the body")
             advance()
-        with torch.no_grad():
-            fitted_n = (vertices_from_jacobians(system, jacobians) + translation).double().cpu().numpy()
-    iterations_seconds = time.perf_counter() - looping
-
-    fitted = fitted_n * scale + center
-    result = dataclasses.replace(garment, vertices=fitted)
-    seconds = time.perf_counter() - started
-    report = _report(garment, result, body, (ends, directions, radii), targets, symmetric, guidance_name, settings,
-                     (seconds, iterations_seconds), {k: float(t) for k, t in outputs.items() if k != "loss"}, captured)
-    return result, report
+    return outputs
 
 
 def _report(garment: Garment, fitted: Garment, body: Body, blockers, targets, symmetric: bool, guidance: str,

@@ -20,6 +20,7 @@ captured kernels on the captured buffers, so a step is capturable when it
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from typing import TypeVar
 
 import torch
 import warp as wp
@@ -27,10 +28,10 @@ import warp as wp
 # eager iterations before the capture; torch's whole-network example warms up for 3
 WARMUP_ITERATIONS = 3
 
-Step = Callable[[torch.Tensor], dict[str, torch.Tensor]]
+Outputs = TypeVar("Outputs")  # what a step returns: tensors, in any container
 
 
-def graph_steps(step: Step, iterations: int, device: str) -> Iterator[dict[str, torch.Tensor]]:
+def graph_steps(step: Callable[[torch.Tensor], Outputs], iterations: int, device: str) -> Iterator[Outputs]:
     """The outputs of ``iterations`` calls of ``step(counter)``, one per iteration.
 
     ``counter`` is a 0-d int64 tensor on ``device`` holding the iteration's index, which ``step``
@@ -40,7 +41,7 @@ def graph_steps(step: Step, iterations: int, device: str) -> Iterator[dict[str, 
     """
     counter = torch.zeros((), dtype=torch.int64, device=device)
 
-    def advancing() -> dict[str, torch.Tensor]:
+    def advancing() -> Outputs:
         out = step(counter)
         counter.add_(1)
         return out
