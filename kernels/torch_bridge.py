@@ -22,7 +22,7 @@ from tailor_warp.kernels.collision import MAX_QUERY_DISTANCE, BodyMesh, collisio
 from tailor_warp.kernels.njf import PoissonSystem, gradient_kernels
 from tailor_warp.kernels.regularizers import LAPLACIAN_KINDS, SurfaceTopology, regularizer_kernels
 from tailor_warp.kernels.sampling import sampling_kernels
-from tailor_warp.kernels.symmetry import chamfer_loss_kernel, nearest_mirror_neighbours
+from tailor_warp.kernels.symmetry import MirrorGrid, chamfer_loss_kernel, nearest_mirror_neighbours
 
 _SCALARS = {torch.float32: wp.float32, torch.float64: wp.float64}
 # The collision query searches eps + this far for the closest body point; beyond it a point is
@@ -340,7 +340,7 @@ def blocking_loss(points: torch.Tensor, cylinders: Cylinders) -> torch.Tensor:
 
 class _SymmetryLoss(torch.autograd.Function):
     @staticmethod
-    def forward(ctx, points, bounds: np.ndarray | None, grid: wp.HashGrid | None, area: float | None):
+    def forward(ctx, points, bounds: np.ndarray | None, grid: MirrorGrid | None, area: float | None):
         if bounds is None:
             x_max = points[:, 0].abs().max()
             lo = torch.stack([-x_max, points[:, 1].min(), points[:, 2].min()])
@@ -358,7 +358,7 @@ class _SymmetryLoss(torch.autograd.Function):
         return _adjoint_loss(chamfer_loss_kernel, len(ctx.inputs[0]), ctx.inputs, grad), None, None, None
 
 
-def symmetry_loss(points: torch.Tensor, bounds: np.ndarray | None = None, grid: wp.HashGrid | None = None,
+def symmetry_loss(points: torch.Tensor, bounds: np.ndarray | None = None, grid: MirrorGrid | None = None,
                   area: float | None = None) -> torch.Tensor:
     """L_sym: symmetric Chamfer distance (squared) between ``points`` and their mirror across x = 0.
 

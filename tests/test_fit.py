@@ -318,12 +318,12 @@ def test_cuda_graph_fit_replays_the_eager_iterations(body):
 
 
 def _two_skirts(body):
-    """A knee skirt and a longer, wider one, with different targets: ``(garment, spec, guidance)`` items."""
+    """The knee skirt and a shorter, wider one with fewer vertices: ``(garment, spec, guidance)`` items."""
     m = body.measurements
     r = m["hip_circumference"] / (2 * np.pi)
-    long = tube(m["waist_height"] + 0.02, m["knee_height"] - 0.15, (r * 1.2, r * 1.0), (r * 1.6, r * 1.4), segments=48, rings=36)
+    short = tube(m["waist_height"] + 0.03, m["knee_height"] + 0.12, (r * 1.2, r * 1.0), (r * 1.45, r * 1.25), segments=48, rings=24)
     return [(skirt(body), GarmentSpec(category="lower", template="tube", fit={"length": "knee", "ease": "loose"}), "measure"),
-            (long, GarmentSpec(category="lower", template="tube", fit={"length": "midi"}), "measure")]
+            (short, GarmentSpec(category="lower", template="tube", fit={"length": "knee"}), "measure")]
 
 
 def test_garments_fitted_together_on_the_cpu_are_each_fitted_as_alone(body):

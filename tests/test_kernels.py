@@ -17,6 +17,7 @@ import torch
 import trimesh
 import warp as wp
 from scipy.sparse import csgraph
+from scipy.spatial import cKDTree
 
 from tailor_warp import kernels as K
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
@@ -371,6 +372,61 @@ def test_symmetry_loss_matches_brute_force(seed, device):
         # nor does the surface area that sizes the cells (the tube's, 2 pi 0.3 x 0.6 m; for the cloud, cells of 5.6 cm)
         with_area = K.symmetry_loss(torch.as_tensor(p, device=device), bounds=box, grid=K.mirror_grid(device), area=1.13)
         assert with_area.item() == pytest.approx(expected, rel=1e-4)
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_mirror_neighbours_are_the_kd_trees_nearest(device):
+    """Every point's neighbour is the one scipy's KD-tree finds nearest its mirror image, for points
+    inside the box, beyond it (border cells) and with one grid rebuilt for another point count."""
+    from tailor_warp.kernels.symmetry import nearest_mirror_neighbours
+
+    rng = np.random.default_rng(3)
+    grid = K.mirror_grid(device)
+    box = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
+    for n, spread in ((2000, 0.9), (1200, 1.6)):  # the second cloud reaches past the box
+        p = rng.uniform(-spread, spread, size=(n, 3)).astype(np.float32)
+        found = nearest_mirror_neighbours(wp.array(p, dtype=wp.vec3, device=device), box, grid=grid, area=4.0).numpy()
+        distance, expected = cKDTree(p.astype(np.float64)).query(p * [-1.0, 1.0, 1.0])
+        own = np.linalg.norm(p[found] - p * [-1.0, 1.0, 1.0], axis=1)
+        np.testing.assert_allclose(own, distance, rtol=0, atol=1e-6)  # as near as the KD-tree's (float32 ties aside)
+        assert (found == expected).mean() > 0.999
+
+
+@pytest.mark.skipif("cuda:0" not in DEVICES, reason="needs CUDA")
+def test_two_mirror_grids_rebuilt_in_one_cuda_graph_keep_their_own_points():
+    """Warp's HashGrid copies its descriptor from one static host variable, so two rebuilt in one
+    graph replay with the same one; each of these grids keeps its own."""
+    from tailor_warp.kernels.symmetry import nearest_mirror_neighbours
+
+    rng = np.random.default_rng(4)
+    box = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
+    clouds = [torch.as_tensor(rng.uniform(-s, s, size=(n, 3)), dtype=torch.float32, device="cuda:0") for n, s in ((3000, 0.5), (1000, 0.9))]
+    grids = [K.mirror_grid("cuda:0") for _ in clouds]
+    outs = [torch.empty(len(c), dtype=torch.int32, device="cuda:0") for c in clouds]
+
+    def search():
+        with wp.ScopedStream(wp.stream_from_torch(torch.cuda.current_stream()), sync_enter=False):
+            for cloud, grid, out in zip(clouds, grids, outs):
+                nearest_mirror_neighbours(wp.from_torch(cloud, dtype=wp.vec3), box, grid=grid, out=wp.from_torch(out), area=3.0)
+
+    side = torch.cuda.Stream()
+    with torch.cuda.stream(side):
+        search()  # allocates the grids' buffers outside the capture
+    torch.cuda.synchronize()
+    graph = torch.cuda.CUDAGraph()
+    with torch.cuda.graph(graph):
+        search()
+    for cloud in clouds:
+        cloud.copy_(cloud * 0.9 + 0.01)  # new points, the same buffers
+    outs[0].fill_(-1), outs[1].fill_(-1)
+    graph.replay()
+    torch.cuda.synchronize()
+    for cloud, out in zip(clouds, outs):
+        p = cloud.cpu().numpy().astype(np.float64)
+        distance, _ = cKDTree(p).query(p * [-1.0, 1.0, 1.0])
+        found = out.cpu().numpy()
+        assert found.min() >= 0
+        np.testing.assert_allclose(np.linalg.norm(p[found] - p * [-1.0, 1.0, 1.0], axis=1), distance, rtol=0, atol=1e-5)
 
 
 def test_symmetry_bounds_must_be_a_box():
