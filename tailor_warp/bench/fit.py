@@ -13,7 +13,7 @@ the iterations replay one captured CUDA graph (``cuda_graph``) unless ``--eager`
 With several templates (``--template tshirt,trousers``) each is fitted alone, then all of them
 together (:func:`tailor_warp.fit.fit_garments`: on CUDA one graph runs every garment's iteration);
 the row has both wall times (reports included), their ratio and the largest difference between
-the two fits' vertices.
+the two fits' vertices; ``rows`` and ``rows_one_by_one`` are each garment's report figures.
 On the CPU the garments are fitted one after another either way.
 """
 
@@ -66,6 +66,7 @@ def measure(args: argparse.Namespace) -> dict:
         "max_vertex_difference_mm": round(max(float(np.abs(a.vertices - b.vertices).max()) for (a, _), (b, _) in zip(alone, together))
                                           * 1000.0, 4),
         "rows": [_row(g, r, device) for g, r in together],
+        "rows_one_by_one": [_row(g, r, device) for g, r in alone],
     }
 
 
