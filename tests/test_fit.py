@@ -355,6 +355,23 @@ def test_garments_fitted_together_in_one_cuda_graph_end_where_each_alone_ends(bo
             assert report.final_losses[name] == pytest.approx(loss, rel=1e-3, abs=1e-6), name
 
 
+class _Uncapturable:
+    """A guidance with no ``capturable`` attribute: its fit must launch every iteration eagerly."""
+
+    def loss(self, vertices, faces, iteration, iterations):
+        return (vertices[:, 1] ** 2).mean() * 0.0
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_a_garment_that_cannot_be_captured_iterates_alone_beside_the_outfits_cuda_graph(body):
+    (first, spec, guide), (second, second_spec, _) = _two_skirts(body)
+    settings = FitSettings(iterations=12, device="cuda:0", free_translation=False)
+    together = fit_garments([(first, spec, guide), (second, second_spec, _Uncapturable())], body, settings)
+    assert [report.cuda_graph for _, report in together] == [True, False]
+    alone, _ = fit_garment(second, body, second_spec, _Uncapturable(), settings=settings)
+    assert np.abs(together[1][0].vertices - alone.vertices).max() < 5e-5
+
+
 def test_samples_default_to_the_papers_on_cuda_and_fewer_on_the_cpu():
     assert FitSettings().samples_on("cuda:0") == 50_000  # Tailor, section 4.1
     assert FitSettings().samples_on("cpu") == 5_000

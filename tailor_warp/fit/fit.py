@@ -106,9 +106,9 @@ def fit_garments(items: Sequence[tuple[Garment, GarmentSpec, str | Guidance]], b
     """Each ``(garment, garment_spec, guidance)`` of ``items`` fitted to ``body``, as by :func:`fit_garment`.
 
     On CUDA the garments iterate together: each garment's iteration runs on a stream of its own
-    and, when every garment's iteration can be captured, one CUDA graph holds all of them, so an
-    iteration of the whole outfit is one launch and one garment's short kernels fill the GPU
-    beside the other's. The garments share nothing but the body, so each ends where its own fit
+    and one CUDA graph holds all of them, so an iteration of the whole outfit is one launch and
+    one garment's short kernels fill the GPU beside the other's (a garment whose iteration cannot
+    be captured iterates alone, eagerly). The garments share nothing but the body, so each ends where its own fit
     would (up to the GPU's atomic float sums). On the CPU, where Warp runs one thread, they are
     fitted one after another, each exactly as alone. A report's ``seconds`` is its garment's
     setup and readback plus the iterations' time, which on CUDA the garments share.
@@ -127,15 +127,20 @@ def fit_garments(items: Sequence[tuple[Garment, GarmentSpec, str | Guidance]], b
             raise InvalidMeshError(f"garment {garment.name!r} has NaN or infinite vertices: expected finite coordinates")
     device = resolve_device(settings.device)
     settings = dataclasses.replace(settings, samples=settings.samples_on(device))
-    groups = [list(items)] if device.startswith("cuda") else [[item] for item in items]
-    results = []
-    for group in groups:
-        fits = [_GarmentFit(garment, body, spec, guidance, settings, device) for garment, spec, guidance in group]
+
+    def run(fits: list[_GarmentFit]) -> list[tuple[Garment, FitReport]]:
         looping = time.perf_counter()
         outputs = _iterate(fits, settings, device, progress)
         shared = time.perf_counter() - looping
-        results += [fit.result(shared, losses) for fit, losses in zip(fits, outputs)]
-    return results
+        return [fit.result(shared, losses) for fit, losses in zip(fits, outputs)]
+
+    if not device.startswith("cuda"):
+        return [run([_GarmentFit(garment, body, spec, guidance, settings, device)])[0] for garment, spec, guidance in items]
+    fits = [_GarmentFit(garment, body, spec, guidance, settings, device) for garment, spec, guidance in items]
+    # every capturable garment in one graph; one that is not (ISM, a template past the dense solve) alone, eagerly
+    groups = [group for group in [[f for f in fits if f.capturable]] + [[f] for f in fits if not f.capturable] if group]
+    results = {id(fit): result for group in groups for fit, result in zip(group, run(group))}
+    return [results[id(fit)] for fit in fits]
 
 
 class _GarmentFit:
@@ -147,8 +152,8 @@ class _GarmentFit:
         started = time.perf_counter()
         self.garment, self.body, self.settings = garment, body, settings
         template = np.asarray(garment.vertices, dtype=np.float64)
-        self.center, self.scale = normalization(template)
-        center, scale = self.center, self.scale
+        center, scale = normalization(template)
+        self.center, self.scale = center, scale
         body_mesh_m = body_mesh(body.vertices, body.faces, device=device)
         measures = GarmentMeasures(garment, body, body_mesh_m, device=device)
         before = {k: float(v) for k, v in measures.measure(torch.as_tensor(template, device=device), seed=settings.seed).items()}
