@@ -208,7 +208,7 @@ def render_view(
     hits = cast_rays(meshes, camera, device)
     image = shade(meshes, hits, camera)
     if strands:
-        image = draw_strands(image, hits.depth, camera, strands)
+        image = draw_strands(image, hits.depth, camera, strands, device=device)
     image = image.astype(np.float64).reshape(height, supersample, width, supersample, 3).mean(axis=(1, 3))
     return (image + 0.5).astype(np.uint8)
 

@@ -287,6 +287,78 @@ def test_previews_draw_the_strands(body, long_hair_on_shirt):
     assert rows.min() < 0.2 * len(dark)  # starting at the top of the head
 
 
+def _numpy_strands(image, depth, camera, strands, thickness):
+    """The strand splat written with numpy: every sample, its depth test and lighting, then a z-buffer
+    by ``np.minimum.at`` (the reference the Warp kernels are checked against)."""
+    from tailor_warp.hair.preview import DEPTH_TOLERANCE_M, SAMPLE_SPACING_PX, _to_linear
+
+    height, width = depth.shape
+    to_camera = -camera.direction
+    key = -0.45 * camera.right + 0.6 * camera.up + 0.66 * to_camera
+    key /= np.linalg.norm(key)
+    half = (key + to_camera) / np.linalg.norm(key + to_camera)
+    pixels, depths, shades = [], [], []
+    for strand in strands:
+        p = np.asarray(strand.points, dtype=np.float64)
+        a, b = p[:, :-1].reshape(-1, 3), p[:, 1:].reshape(-1, 3)
+        along = np.tile(np.arange(p.shape[1] - 1) / (p.shape[1] - 1), p.shape[0])
+        n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=1) / camera.pixel_size() / SAMPLE_SPACING_PX).astype(np.int64))
+        segment = np.repeat(np.arange(len(a)), n)
+        f = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+        rel = a[segment] + f[:, None] * (b - a)[segment] - camera.position
+        col = np.floor(rel @ camera.right / camera.pixel_size() + 0.5 * width).astype(np.int64)
+        row = np.floor(0.5 * height - rel @ camera.up / camera.pixel_size()).astype(np.int64)
+        z = rel @ camera.direction
+        ok = (row >= 0) & (row < height) & (col >= 0) & (col < width)
+        ok[ok] = z[ok] <= depth.reshape(-1)[row[ok] * width + col[ok]] + DEPTH_TOLERANCE_M
+        t = ((b - a) / np.maximum(np.linalg.norm(b - a, axis=1, keepdims=True), 1e-12))[segment[ok]]
+        diffuse = np.sqrt(np.clip(1.0 - (t @ key) ** 2, 0.0, 1.0))
+        highlight = np.sqrt(np.clip(1.0 - (t @ half) ** 2, 0.0, 1.0)) ** 60
+        shadow = 0.45 + 0.55 * (along[segment[ok]] + f[ok] / (p.shape[1] - 1))
+        lit = _to_linear(np.asarray(strand.color))[None, :] * (0.18 + 0.75 * diffuse * shadow)[:, None] + (0.12 * highlight * shadow)[:, None]
+        for dr in range(thickness):
+            for dc in range(thickness):
+                r, c = row[ok] + dr, col[ok] + dc
+                inside = (r < height) & (c < width)
+                pixels.append(r[inside] * width + c[inside])
+                depths.append(z[ok][inside])
+                shades.append(lit[inside])
+    out = _to_linear(image.astype(np.float64) / 255.0).reshape(-1, 3)
+    pixel, z, lit = np.concatenate(pixels), np.concatenate(depths), np.concatenate(shades)
+    nearest = np.full(height * width, np.inf)
+    np.minimum.at(nearest, pixel, z)
+    front = z == nearest[pixel]
+    out[pixel[front]] = lit[front]
+    srgb = np.where(out <= 0.0031308, out * 12.92, 1.055 * np.clip(out, 0.0, None) ** (1.0 / 2.4) - 0.055)
+    return (np.clip(srgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8).reshape(height, width, 3)
+
+
+@pytest.mark.parametrize("thickness", [1, 2])
+def test_strand_splat_matches_a_numpy_z_buffer(thickness):
+    """Two grooms of random wavy strands, half of the image behind a wall they pass in front of and
+    behind: the Warp splat gives the numpy z-buffer's image exactly."""
+    from tailor_warp.camera import Camera
+    from tailor_warp.hair.preview import PreviewStrands, draw_strands
+
+    rng = np.random.default_rng(11)
+    width, height = 120, 90
+    camera = Camera(position=np.array([0.0, 0.0, 1.0]), direction=np.array([0.0, 0.0, -1.0]), right=np.array([1.0, 0.0, 0.0]),
+                    up=np.array([0.0, 1.0, 0.0]), width=width, height=height, ortho_pixel_size=0.005)
+    depth = np.full((height, width), np.inf)
+    depth[:, : width // 2] = 1.0  # a wall at z = 0: strands in front of it show, those behind do not
+    image = rng.integers(0, 256, size=(height, width, 3), dtype=np.uint8)
+    grooms = []
+    for count, points, color in ((300, 12, (0.3, 0.2, 0.1)), (80, 5, (0.9, 0.8, 0.4))):
+        roots = rng.uniform([-0.3, -0.2, -0.1], [0.3, 0.2, 0.1], size=(count, 1, 3))
+        steps = rng.normal(0.0, 0.02, size=(count, points, 3)).cumsum(axis=1)
+        grooms.append(PreviewStrands(roots + steps, color))
+    expected = _numpy_strands(image, depth, camera, grooms, thickness)
+    drawn = draw_strands(image, depth, camera, grooms, thickness=thickness, device="cpu")
+    changed = (expected != image).any(axis=2)
+    assert changed[:, width // 2:].mean() > 0.2 and changed[:, : width // 2].any()  # drawn, some in front of the wall
+    np.testing.assert_array_equal(drawn, expected)
+
+
 def test_tailor_hair_regrooms_an_avatar(body, tmp_path):
     import OpenImageIO as oiio
 

@@ -1,4 +1,4 @@
-"""Strands in the preview pictures: polylines splatted into the ray-cast image with a depth test.
+"""Strands in the preview pictures: polylines splatted into the ray-cast image with a depth test, in Warp.
 
 Each strand segment is cut into samples about a pixel apart; a sample is drawn where it lies in
 front of the mesh the ray caster hit at that pixel (and in front of every other strand sample
@@ -12,8 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import warp as wp
 
 from tailor_warp.camera import Camera
+from tailor_warp.devices import resolve_device
 
 SAMPLE_SPACING_PX = 1.5
 DEPTH_TOLERANCE_M = 0.002  # a strand this far behind the hit surface still shows (hair lies on the skin)
@@ -40,53 +42,85 @@ def strand_bounds(strands: list[PreviewStrands], lo: np.ndarray, hi: np.ndarray)
     return lo, hi
 
 
-def draw_strands(image: np.ndarray, depth: np.ndarray, camera: Camera, strands: list[PreviewStrands], thickness: int = 1) -> np.ndarray:
+@wp.func
+def _sample(a: wp.vec3d, b: wp.vec3d, f: wp.float64, origin: wp.vec3d, right: wp.vec3d, up: wp.vec3d, direction: wp.vec3d,
+            pixel: wp.float64, width: int, height: int) -> wp.vec3d:
+    """(column, row, depth) of the point at ``f`` along segment ab, in the camera's pixels."""
+    rel = a + f * (b - a) - origin
+    return wp.vec3d(wp.floor(wp.dot(rel, right) / pixel + wp.float64(0.5) * wp.float64(width)),
+                    wp.floor(wp.float64(0.5) * wp.float64(height) - wp.dot(rel, up) / pixel), wp.dot(rel, direction))
+
+
+@wp.kernel
+def splat_strands(a: wp.array(dtype=wp.vec3d), b: wp.array(dtype=wp.vec3d), along: wp.array(dtype=wp.float64),
+                  origin: wp.vec3d, right: wp.vec3d, up: wp.vec3d, direction: wp.vec3d, pixel: wp.float64, width: int, height: int,
+                  thickness: int, depth: wp.array(dtype=wp.float64), key: wp.vec3d, half: wp.vec3d, base: wp.vec3d,
+                  segments_per_strand: int, shade: int, nearest: wp.array(dtype=wp.float64), out: wp.array(dtype=wp.vec3d)):
+    """One segment's samples, about SAMPLE_SPACING_PX apart: with ``shade`` 0, each visible sample's
+    depth into the z-buffer ``nearest``; with 1, the lit colour of each sample that is nearest at
+    its pixel into ``out``."""
+    i = wp.tid()
+    p, q = a[i], b[i]
+    length = wp.length(q - p)
+    n = wp.max(1, int(wp.ceil(length / pixel / wp.float64(SAMPLE_SPACING_PX))))
+    t = (q - p) / wp.max(length, wp.float64(1.0e-12))
+    diffuse = wp.sqrt(wp.clamp(wp.float64(1.0) - wp.dot(t, key) * wp.dot(t, key), wp.float64(0.0), wp.float64(1.0)))
+    highlight = wp.pow(wp.sqrt(wp.clamp(wp.float64(1.0) - wp.dot(t, half) * wp.dot(t, half), wp.float64(0.0), wp.float64(1.0))),
+                       wp.float64(60.0))
+    for k in range(n):
+        f = wp.float64(k) / wp.float64(n)
+        c = _sample(p, q, f, origin, right, up, direction, pixel, width, height)
+        col, row, z = int(c[0]), int(c[1]), c[2]
+        if row < 0 or row >= height or col < 0 or col >= width:
+            continue
+        if z > depth[row * width + col] + wp.float64(DEPTH_TOLERANCE_M):
+            continue
+        shadow = wp.float64(0.45) + wp.float64(0.55) * (along[i] + f / wp.float64(segments_per_strand))
+        lit = base * (wp.float64(0.18) + wp.float64(0.75) * diffuse * shadow) + wp.vec3d(wp.float64(0.12) * highlight * shadow)
+        for dr in range(thickness):
+            for dc in range(thickness):
+                r, cc = row + dr, col + dc
+                if r < height and cc < width:
+                    at = r * width + cc
+                    if shade == 0:
+                        wp.atomic_min(nearest, at, z)
+                    elif z == nearest[at]:
+                        out[at] = lit
+
+
+def draw_strands(image: np.ndarray, depth: np.ndarray, camera: Camera, strands: list[PreviewStrands], thickness: int = 1,
+                 device: str | None = None) -> np.ndarray:
     """``image`` (H, W, 3) uint8 with the strands drawn over it where they are in front of ``depth``.
 
     ``camera`` is the preview's orthographic :class:`tailor_warp.camera.Camera`; ``depth`` its
-    ray hits' distances (inf where the ray missed); ``thickness`` the splat's side in pixels.
+    ray hits' distances (inf where the ray missed); ``thickness`` the splat's side in pixels. Two
+    passes over every strand segment on ``device`` (Warp): the nearest sample's depth per pixel
+    (a z-buffer over the samples), then the nearest samples' colours.
     """
     height, width = depth.shape
+    device = resolve_device(device)
     to_camera = -camera.direction
     key = -0.45 * camera.right + 0.6 * camera.up + 0.66 * to_camera
     key /= np.linalg.norm(key)
     half = (key + to_camera) / np.linalg.norm(key + to_camera)
-    pixels, depths, shades = [], [], []
+    out = _to_linear(image.astype(np.float64) / 255.0).reshape(-1, 3)
+    grooms = []
     for strand in strands:
         p = np.asarray(strand.points, dtype=np.float64)
-        a, b = p[:, :-1].reshape(-1, 3), p[:, 1:].reshape(-1, 3)
-        along = np.tile(np.arange(p.shape[1] - 1) / (p.shape[1] - 1), p.shape[0])
-        n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=1) / camera.pixel_size() / SAMPLE_SPACING_PX).astype(np.int64))
-        segment = np.repeat(np.arange(len(a)), n)
-        f = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
-        rel = a[segment] + f[:, None] * (b - a)[segment] - camera.position
-        col = np.floor(rel @ camera.right / camera.pixel_size() + 0.5 * width).astype(np.int64)
-        row = np.floor(0.5 * height - rel @ camera.up / camera.pixel_size()).astype(np.int64)
-        z = rel @ camera.direction
-        ok = (row >= 0) & (row < height) & (col >= 0) & (col < width)
-        ok[ok] = z[ok] <= depth.reshape(-1)[row[ok] * width + col[ok]] + DEPTH_TOLERANCE_M
-        segment, f = segment[ok], f[ok]
-        tangent = (b - a) / np.maximum(np.linalg.norm(b - a, axis=1, keepdims=True), 1e-12)
-        t = tangent[segment]
-        diffuse = np.sqrt(np.clip(1.0 - (t @ key) ** 2, 0.0, 1.0))
-        highlight = np.sqrt(np.clip(1.0 - (t @ half) ** 2, 0.0, 1.0)) ** 60
-        shadow = 0.45 + 0.55 * (along[segment] + f / (p.shape[1] - 1))
-        base = _to_linear(np.asarray(strand.color, dtype=np.float64))
-        lit = base[None, :] * (0.18 + 0.75 * diffuse * shadow)[:, None] + (0.12 * highlight * shadow)[:, None]
-        for dr in range(thickness):
-            for dc in range(thickness):
-                r, c = row[ok] + dr, col[ok] + dc
-                inside = (r < height) & (c < width)
-                pixels.append(r[inside] * width + c[inside])
-                depths.append(z[ok][inside])
-                shades.append(lit[inside])
-    out = _to_linear(image.astype(np.float64) / 255.0).reshape(-1, 3)
-    if pixels:
-        pixel, z, lit = np.concatenate(pixels), np.concatenate(depths), np.concatenate(shades)
-        nearest = np.full(height * width, np.inf)
-        np.minimum.at(nearest, pixel, z)  # a z-buffer over the strand samples
-        front = z == nearest[pixel]
-        out[pixel[front]] = lit[front]
+        segments = p.shape[1] - 1
+        along = np.tile(np.arange(segments) / segments, p.shape[0])
+        grooms.append((wp.array(p[:, :-1].reshape(-1, 3), dtype=wp.vec3d, device=device),
+                       wp.array(p[:, 1:].reshape(-1, 3), dtype=wp.vec3d, device=device), wp.array(along, dtype=wp.float64, device=device),
+                       wp.vec3d(*_to_linear(np.asarray(strand.color, dtype=np.float64))), segments))
+    nearest = wp.full(height * width, np.inf, dtype=wp.float64, device=device)
+    colors = wp.array(out, dtype=wp.vec3d, device=device)
+    hit = wp.array(depth.reshape(-1).astype(np.float64), device=device)
+    view = [wp.vec3d(*camera.position), wp.vec3d(*camera.right), wp.vec3d(*camera.up), wp.vec3d(*camera.direction),
+            wp.float64(camera.pixel_size()), width, height, thickness, hit, wp.vec3d(*key), wp.vec3d(*half)]
+    for shade in (0, 1):
+        for a, b, along, base, segments in grooms:
+            wp.launch(splat_strands, a.shape[0], inputs=[a, b, along, *view, base, segments, shade, nearest, colors], device=device)
+    out = colors.numpy()
     srgb = np.where(out <= 0.0031308, out * 12.92, 1.055 * np.clip(out, 0.0, None) ** (1.0 / 2.4) - 0.055)
     return (np.clip(srgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8).reshape(height, width, 3)
 
