@@ -13,6 +13,7 @@ import igl
 import numpy as np
 import pytest
 import trimesh
+import warp as wp
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from tailor_warp.body import build_body, pose_skeleton, write_avatar
@@ -333,10 +334,12 @@ def _numpy_strands(image, depth, camera, strands, thickness):
     return (np.clip(srgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8).reshape(height, width, 3)
 
 
+@pytest.mark.parametrize("device", ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else []))
 @pytest.mark.parametrize("thickness", [1, 2])
-def test_strand_splat_matches_a_numpy_z_buffer(thickness):
+def test_strand_splat_matches_a_numpy_z_buffer(thickness, device):
     """Two grooms of random wavy strands, half of the image behind a wall they pass in front of and
-    behind: the Warp splat gives the numpy z-buffer's image exactly."""
+    behind: the Warp splat gives the numpy z-buffer's image exactly (on CUDA, up to a pixel in a
+    thousand where a fused multiply-add moves a sample across a pixel edge)."""
     from tailor_warp.camera import Camera
     from tailor_warp.hair.preview import PreviewStrands, draw_strands
 
@@ -353,10 +356,13 @@ def test_strand_splat_matches_a_numpy_z_buffer(thickness):
         steps = rng.normal(0.0, 0.02, size=(count, points, 3)).cumsum(axis=1)
         grooms.append(PreviewStrands(roots + steps, color))
     expected = _numpy_strands(image, depth, camera, grooms, thickness)
-    drawn = draw_strands(image, depth, camera, grooms, thickness=thickness, device="cpu")
+    drawn = draw_strands(image, depth, camera, grooms, thickness=thickness, device=device)
     changed = (expected != image).any(axis=2)
     assert changed[:, width // 2:].mean() > 0.2 and changed[:, : width // 2].any()  # drawn, some in front of the wall
-    np.testing.assert_array_equal(drawn, expected)
+    if device == "cpu":
+        np.testing.assert_array_equal(drawn, expected)
+    else:
+        assert (drawn != expected).any(axis=2).mean() <= 1e-3
 
 
 def test_tailor_hair_regrooms_an_avatar(body, tmp_path):
