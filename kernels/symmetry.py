@@ -161,8 +161,10 @@ def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray, grid: Mirror
     extent = np.maximum(hi - lo, 1e-9)
     if area is None:
         area = 2.0 * (extent[0] * extent[1] + extent[1] * extent[2] + extent[2] * extent[0]) / CELL_SPACINGS**2
-    cell = float(max(CELL_SPACINGS * np.sqrt(area / max(n, 1)), 1e-6, (np.prod(extent) / MAX_CELLS) ** (1.0 / 3.0)))
-    dims = tuple(int(d) for d in np.clip(np.ceil(extent / cell), 1, MAX_CELLS))
+    cell = float(max(CELL_SPACINGS * np.sqrt(area / max(n, 1)), 1e-6))
+    while np.prod(np.maximum(np.ceil(extent / cell), 1.0)) > MAX_CELLS:  # float product: no overflow
+        cell *= 1.25
+    dims = tuple(int(d) for d in np.maximum(np.ceil(extent / cell), 1))
     grid = grid or mirror_grid(points.device)
     grid.build(points, lo, cell, dims)
     neighbours = out if out is not None else wp.empty(n, dtype=wp.int32, device=points.device)

@@ -378,7 +378,7 @@ def test_symmetry_loss_matches_brute_force(seed, device):
 def test_mirror_neighbours_are_the_kd_trees_nearest(device):
     """Every point's neighbour is the one scipy's KD-tree finds nearest its mirror image, for points
     inside the box, beyond it (border cells) and with one grid rebuilt for another point count."""
-    from tailor_warp.kernels.symmetry import nearest_mirror_neighbours
+    from tailor_warp.kernels.symmetry import MAX_CELLS, nearest_mirror_neighbours
 
     rng = np.random.default_rng(3)
     grid = K.mirror_grid(device)
@@ -390,6 +390,10 @@ def test_mirror_neighbours_are_the_kd_trees_nearest(device):
         own = np.linalg.norm(p[found] - p * [-1.0, 1.0, 1.0], axis=1)
         np.testing.assert_allclose(own, distance, rtol=0, atol=1e-6)  # as near as the KD-tree's (float32 ties aside)
         assert (found == expected).mean() > 0.999
+    # an area far too small asks for cells finer than the grid may hold: coarser cells, the same neighbours
+    found = nearest_mirror_neighbours(wp.array(p, dtype=wp.vec3, device=device), box, grid=grid, area=1e-9).numpy()
+    assert np.prod(grid.shape[1:]) <= MAX_CELLS
+    np.testing.assert_allclose(np.linalg.norm(p[found] - p * [-1.0, 1.0, 1.0], axis=1), distance, rtol=0, atol=1e-6)
 
 
 @pytest.mark.skipif("cuda:0" not in DEVICES, reason="needs CUDA")
