@@ -15,11 +15,13 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-# how many times the search radius may double before the whole bounding box is covered
+# how many times the search radius may double: from one cell to 2^24, which spans the whole grid
+# (at most MAX_CELLS cells) from any query not millions of cells off the box
 MAX_DOUBLINGS = 24
-# the hash grid's cell in mean point spacings: the mirror image of a point lands within about half a
+# the grid's cell in mean point spacings: the mirror image of a point lands within about half a
 # spacing of its neighbour, so most queries end in their first radius; 1.5 scanned 50,000 samples
-# fastest of 0.5-3 on the CPU (benchmarks/README.md, "Measurements behind design choices")
+# fastest of 0.5-3 on the CPU with Warp's HashGrid (benchmarks/README.md, "Measurements behind
+# design choices"; not measured again for the sorted grid)
 CELL_SPACINGS = 1.5
 # cells of the grid at most (two int32 per cell): 16 MB, a box a 50,000-sample garment fills at 1.5 spacings
 MAX_CELLS = 1 << 21
@@ -47,9 +49,11 @@ def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, starts: wp.array(dtype=w
     """Each occupied cell's slice [start, end) of the points sorted by cell (empty cells stay 0, 0)."""
     i = wp.tid()
     k = keys[i]
-    if i == 0 or keys[i - 1] != k:
+    # the neighbours' indices clamped: Warp before 1.13 evaluates both operands of `or`
+    before, after = keys[wp.max(i - 1, 0)], keys[wp.min(i + 1, n - 1)]
+    if i == 0 or before != k:
         starts[k] = i
-    if i == n - 1 or keys[i + 1] != k:
+    if i == n - 1 or after != k:
         ends[k] = i + 1
 
 
@@ -62,7 +66,6 @@ def mirror_neighbours(
     lo: wp.vec3,
     cell: float,
     dims: wp.vec3i,
-    diagonal: float,
     neighbours: wp.array(dtype=wp.int32),
 ):
     i = wp.tid()
@@ -73,7 +76,7 @@ def mirror_neighbours(
     best_d2 = float(1.0e30)
     # The cells overlapping the cube of half-side `radius` around q hold every point within
     # `radius` of it (clamping keeps the order of cells), so a best candidate within `radius` is
-    # the true nearest. Otherwise widen the search, up to the bounding box.
+    # the true nearest, and so is the best of a cube that covers the whole grid. Otherwise widen.
     for _step in range(MAX_DOUBLINGS):
         a = _cell_of(q - wp.vec3(radius), lo, cell, dims)
         b = _cell_of(q + wp.vec3(radius), lo, cell, dims)
@@ -88,7 +91,8 @@ def mirror_neighbours(
                         if d2 < best_d2 or (d2 == best_d2 and j < best):
                             best_d2 = d2
                             best = j
-        if best >= 0 and (best_d2 <= radius * radius or radius > diagonal):
+        covered = a[0] == 0 and a[1] == 0 and a[2] == 0 and b[0] == dims[0] - 1 and b[1] == dims[1] - 1 and b[2] == dims[2] - 1
+        if best >= 0 and (best_d2 <= radius * radius or covered):
             break
         radius = radius * 2.0
     neighbours[i] = best
@@ -170,7 +174,7 @@ def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray, grid: Mirror
     neighbours = out if out is not None else wp.empty(n, dtype=wp.int32, device=points.device)
     wp.launch(
         mirror_neighbours, n,
-        inputs=[points, grid.ids, grid.starts, grid.ends, wp.vec3(*lo), cell, wp.vec3i(*dims), float(np.linalg.norm(extent))],
+        inputs=[points, grid.ids, grid.starts, grid.ends, wp.vec3(*lo), cell, wp.vec3i(*dims)],
         outputs=[neighbours], device=points.device,
     )
     return neighbours

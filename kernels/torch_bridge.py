@@ -303,7 +303,7 @@ def _warp_device(t: torch.Tensor) -> str:
 
 
 def _loss_points(points: torch.Tensor, device: str, what: str) -> torch.Tensor:
-    """``points`` as float32 (the precision of Warp's BVH and hash grid) after checks."""
+    """``points`` as float32 (the precision of Warp's BVH and of the mirror grid) after checks."""
     _points3(points)
     if len(points) == 0:
         raise InvalidParameterError("points are empty: expected at least one sample")

@@ -3,7 +3,7 @@
 Warp and torch both see one, on CUDA.
 
 Precision: NJF, sampling and the regularizers run in float64 and are checked with
-``torch.autograd.gradcheck``. Warp's mesh BVH and hash grid are float32 only, so the collision,
+``torch.autograd.gradcheck``. Warp's mesh BVH and the mirror grid are float32 only, so the collision,
 blocking and symmetry losses are float32 and checked with central differences of step 1e-3
 against a 2 % tolerance: float32 round-off in a loss of size ~1 is ~1e-7, i.e. ~1e-4 of a
 difference of size h = 1e-3, and the curvature term of the central difference is O(h^2).
@@ -390,6 +390,11 @@ def test_mirror_neighbours_are_the_kd_trees_nearest(device):
         own = np.linalg.norm(p[found] - p * [-1.0, 1.0, 1.0], axis=1)
         np.testing.assert_allclose(own, distance, rtol=0, atol=1e-6)  # as near as the KD-tree's (float32 ties aside)
         assert (found == expected).mean() > 0.999
+    # a point far beyond the box: its mirror image's nearest is in the box, one slab inside the border
+    far = np.concatenate([rng.uniform([-0.5, -1, -1], [0.5, 1, 1], size=(2000, 3)), [[-12.0, 0, 0], [0.99, 0.9, 0.9], [0.93, 0, 0]]])
+    far = far.astype(np.float32)
+    found = nearest_mirror_neighbours(wp.array(far, dtype=wp.vec3, device=device), box, grid=grid, area=4.0).numpy()
+    assert found[2000] == 2002  # (0.93, 0, 0), 11.07 from (12, 0, 0); the corner point is 11.08
     # an area far too small asks for cells finer than the grid may hold: coarser cells, the same neighbours
     found = nearest_mirror_neighbours(wp.array(p, dtype=wp.vec3, device=device), box, grid=grid, area=1e-9).numpy()
     assert np.prod(grid.shape[1:]) <= MAX_CELLS

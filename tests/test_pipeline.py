@@ -153,3 +153,37 @@ def test_cli_diffusers_textures_without_a_model_are_bad_input_before_any_stage(c
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--texture-model" in err[0]
     assert not (tmp_path / "x").exists()
+
+
+def test_on_cuda_the_garments_the_cache_lacks_are_fitted_together_once(tmp_path, monkeypatch):
+    """_fit_entries' bookkeeping, with fit_garments stubbed (no GPU here): of three garments, the one
+    the cache holds is served from it; the other two go to one fit_garments call, in order, and
+    each entry takes its own garment's result."""
+    import types
+
+    import tailor_warp.fit
+    from tailor_warp import pipeline
+
+    calls = []
+
+    def fit_garments(items, body, settings, progress):
+        calls.append([garment for garment, _, _ in items])
+        return [(f"fitted {garment}", types.SimpleNamespace(to_dict=lambda g=garment: {"of": g})) for garment, _, _ in items]
+
+    monkeypatch.setattr(tailor_warp.fit, "fit_garments", fit_garments)
+    specs = [GarmentSpec(category="upper", template=t) for t in ("tshirt", "hoodie", "tanktop")]
+    keys = [{"garment": i} for i in range(3)]
+    settings = GenerateSettings(progress=False)
+    pipeline._cached(tmp_path, "fit:hoodie", keys[1], lambda: ("from the cache", {}), settings, {})
+    helpers = pipeline._Helpers(settings)
+    cuda = types.SimpleNamespace(device="cuda:0")
+    entries = pipeline._fit_entries(tmp_path, specs, ["shirt", "hoodie", "top"], None, keys, cuda, settings, helpers)
+    hits: dict[str, bool] = {}
+    assert helpers.cached_all(tmp_path, entries, settings, hits) == [
+        ("fitted shirt", {"of": "shirt"}), ("from the cache", {}), ("fitted top", {"of": "top"})]
+    assert calls == [["shirt", "top"]]
+    assert hits == {"fit:tshirt": False, "fit:hoodie": True, "fit:tanktop": False}
+    # one by one (or on the CPU), every entry computes its own fit
+    for plain, device in ((dataclasses.replace(settings, fit_together=False), cuda), (settings, types.SimpleNamespace(device="cpu"))):
+        entries = pipeline._fit_entries(tmp_path, specs, ["shirt", "hoodie", "top"], None, keys, device, plain, helpers)
+        assert all(compute.func is pipeline._fitted for _, _, compute in entries)

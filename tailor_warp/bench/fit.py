@@ -4,8 +4,8 @@ The garment is the ``--template`` (tshirt by default) built for the average Anny
 and sleeve target when the template has them; the fit runs ``--iterations`` (600) with
 ``--samples`` surface samples per iteration (by default the fit's own: the paper's 50 000 on
 CUDA, 5 000 on the CPU, see ``FitSettings.samples_on``). Timed: the whole of
-``fit_garment`` (setup, factorization, iterations, the report), after one untimed 2-iteration fit
-that compiles the Warp kernels. On the CPU the fit itself runs torch on one thread, like Warp's
+``fit_garment`` (setup, factorization, iterations, the report), after untimed short fits that
+compile the Warp kernels and, on CUDA, capture and replay a graph (alone and together). On the CPU the fit itself runs torch on one thread, like Warp's
 CPU backend. ``seconds_per_iteration`` divides the whole time by the
 iteration count, so it includes the setup; ``iterations_seconds`` is the iterations alone. On CUDA
 the iterations replay one captured CUDA graph (``cuda_graph``) unless ``--eager``.
@@ -38,11 +38,17 @@ def measure(args: argparse.Namespace) -> dict:
     from tailor_warp.body import build_body
     from tailor_warp.devices import resolve_device
     from tailor_warp.fit import FitSettings, fit_garment, fit_garments
+    from tailor_warp.fit.graph import WARMUP_ITERATIONS
 
     device = resolve_device(args.device)
     body = build_body()
     items = [_item(template, body, device) for template in args.template.split(",")]
-    fit_garments(items, body, settings=FitSettings(iterations=2, samples=1000, device=device))  # compile
+    # compile, and on CUDA capture and replay a graph both ways, so neither timing carries the first capture
+    warmup = FitSettings(iterations=WARMUP_ITERATIONS + 2, samples=1000, device=device)
+    for garment, spec, guidance in items:
+        fit_garment(garment, body, spec, guidance, settings=warmup)
+    if len(items) > 1:
+        fit_garments(items, body, settings=warmup)
     settings = FitSettings(iterations=args.iterations, samples=args.samples, device=device, cuda_graph=not args.eager)
     started = time.perf_counter()
     alone = [fit_garment(garment, body, spec, guidance, settings=settings) for garment, spec, guidance in items]

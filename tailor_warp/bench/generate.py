@@ -30,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def measure(args: argparse.Namespace) -> dict:
+    from tailor_warp.devices import resolve_device
     from tailor_warp.pipeline import GenerateSettings, generate
 
     with tempfile.TemporaryDirectory(prefix="tailor-bench-") as scratch:
@@ -51,7 +52,8 @@ def measure(args: argparse.Namespace) -> dict:
         "seconds_total": round(total, 2),
         "cpu_seconds_total": round(cpu, 2),
         "avatars_per_hour": round(3600.0 / total, 1),
-        "fit_together": not args.fit_one_by_one and summary["simcheck"]["device"].startswith("cuda"),
+        # what _fit_entries does with a fresh cache and the measure guidance: together on CUDA, two garments or more
+        "fit_together": not args.fit_one_by_one and resolve_device(args.device).startswith("cuda") and len(summary["fit"]) > 1,
         **{f"seconds_{stage}": s for stage, s in summary["seconds"].items()},
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
         "load_average_1min": os.getloadavg()[0],

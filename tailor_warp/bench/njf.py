@@ -152,7 +152,7 @@ class WarpStep:
         self.template = torch.as_tensor(gv, dtype=torch.float32, device=device)
         extent = np.abs(gv).max(0)
         self.box = 1.5 * np.stack([-extent, extent])  # as the fit does: no read-back of the points per step
-        self.grid = K.mirror_grid(device)  # as the fit does: one hash grid, rebuilt each step, cells from the area
+        self.grid = K.mirror_grid(device)  # as the fit does: one mirror grid, rebuilt each step, cells from the area
         self.area = float(trimesh.triangles.area(gv[gf]).sum())
         self.capturable = self.system.capturable
 

@@ -109,7 +109,8 @@ def fit_garments(items: Sequence[tuple[Garment, GarmentSpec, str | Guidance]], b
     and one CUDA graph holds all of them, so an iteration of the whole outfit is one launch and
     one garment's short kernels fill the GPU beside the other's (a garment whose iteration cannot
     be captured iterates alone, eagerly). The garments share nothing but the body, so each ends where its own fit
-    would (up to the GPU's atomic float sums). On the CPU, where Warp runs one thread, they are
+    would, up to the GPU's atomic float sums; Adam can grow those into millimetres along a free
+    translation whose gradient is only that noise, as it does between two runs of one fit. On the CPU, where Warp runs one thread, they are
     fitted one after another, each exactly as alone. A report's ``seconds`` is its garment's
     setup and readback plus the iterations' time, which on CUDA the garments share.
     """

@@ -10,7 +10,7 @@ captured kernels on the captured buffers, so a step is capturable when it
 - reads nothing back to the host (no ``.item()``, no boolean-mask indexing, no Python branch on
   a tensor) and copies nothing from the host;
 - allocates only through torch (its graph pool keeps the buffers), keeping Warp objects such as
-  hash grids alive across replays;
+  mirror grids alive across replays;
 - takes whatever changes per iteration from device tensors: the iteration counter here, which
   the step advances itself (the sampling seed comes from it);
 - solves with a capturable Poisson system (``PoissonSystem.capturable``) and an Adam built with

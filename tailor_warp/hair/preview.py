@@ -95,7 +95,8 @@ def draw_strands(image: np.ndarray, depth: np.ndarray, camera: Camera, strands: 
     ``camera`` is the preview's orthographic :class:`tailor_warp.camera.Camera`; ``depth`` its
     ray hits' distances (inf where the ray missed); ``thickness`` the splat's side in pixels. Two
     passes over every strand segment on ``device`` (Warp): the nearest sample's depth per pixel
-    (a z-buffer over the samples), then the nearest samples' colours.
+    (a z-buffer over the samples), then the nearest samples' colours (where samples tie in depth,
+    the last one on the CPU, any of them on CUDA).
     """
     height, width = depth.shape
     device = resolve_device(device)
