@@ -49,7 +49,7 @@ def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, starts: wp.array(dtype=w
     """Each occupied cell's slice [start, end) of the points sorted by cell (empty cells stay 0, 0)."""
     i = wp.tid()
     k = keys[i]
-    # the neighbours' indices clamped: Warp before 1.13 evaluates both operands of `or`
+    # the neighbours' indices clamped: the Warp versions pyproject allows (from 1.10) did not short-circuit `or`
     before, after = keys[wp.max(i - 1, 0)], keys[wp.min(i + 1, n - 1)]
     if i == 0 or before != k:
         starts[k] = i
@@ -166,9 +166,11 @@ def nearest_mirror_neighbours(points: wp.array, bounds: np.ndarray, grid: Mirror
     if area is None:
         area = 2.0 * (extent[0] * extent[1] + extent[1] * extent[2] + extent[2] * extent[0]) / CELL_SPACINGS**2
     cell = float(max(CELL_SPACINGS * np.sqrt(area / max(n, 1)), 1e-6))
-    while np.prod(np.maximum(np.ceil(extent / cell), 1.0)) > MAX_CELLS:  # float product: no overflow
+    cells = np.maximum(np.ceil(extent / cell), 1.0)
+    while cells.prod() > MAX_CELLS:  # a float product: no overflow
         cell *= 1.25
-    dims = tuple(int(d) for d in np.maximum(np.ceil(extent / cell), 1))
+        cells = np.maximum(np.ceil(extent / cell), 1.0)
+    dims = tuple(int(d) for d in cells)
     grid = grid or mirror_grid(points.device)
     grid.build(points, lo, cell, dims)
     neighbours = out if out is not None else wp.empty(n, dtype=wp.int32, device=points.device)

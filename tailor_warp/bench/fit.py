@@ -5,10 +5,11 @@ and sleeve target when the template has them; the fit runs ``--iterations`` (600
 ``--samples`` surface samples per iteration (by default the fit's own: the paper's 50 000 on
 CUDA, 5 000 on the CPU, see ``FitSettings.samples_on``). Timed: the whole of
 ``fit_garment`` (setup, factorization, iterations, the report), after untimed short fits that
-compile the Warp kernels and, on CUDA, capture and replay a graph (alone and together). On the CPU the fit itself runs torch on one thread, like Warp's
-CPU backend. ``seconds_per_iteration`` divides the whole time by the
-iteration count, so it includes the setup; ``iterations_seconds`` is the iterations alone. On CUDA
-the iterations replay one captured CUDA graph (``cuda_graph``) unless ``--eager``.
+compile the Warp kernels and, on CUDA, capture and replay a graph (alone and together). On the
+CPU the fit itself runs torch on one thread, like Warp's CPU backend. ``seconds_per_iteration``
+divides the whole time by the iteration count, so it includes the setup; ``iterations_seconds``
+is the iterations alone. On CUDA the iterations replay one captured CUDA graph (``cuda_graph``)
+unless ``--eager``.
 
 With several templates (``--template tshirt,trousers``) each is fitted alone, then all of them
 together (:func:`tailor_warp.fit.fit_garments`: on CUDA one graph runs every garment's iteration);
