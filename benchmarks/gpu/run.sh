@@ -12,6 +12,10 @@
 #   warm, batch  Anny's model built there and the kernels compiled, then `tailor bench batch --generate`
 #            through the local pool and Ray on the one GPU (EXECUTORS, AVATARS); pack.sh --all
 #   avatar   after warm: one avatar with its garments fitted together, then one with them fitted one by one
+#   inprocess Anny's model built there, then three avatars in one process (the first compiles the kernels; the
+#            others are a batch worker's warm avatars) and a fourth under the profiler (the GPU's busy share per
+#            stage); pack.sh --all
+#   fitprofile the outfit's fit under the profiler (bench fit --profile), and the profiler's own CUDA test
 # Each stage writes its output under $OUT.
 export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
@@ -58,6 +62,12 @@ warm)  # Anny's model built on the machine, then one avatar, which compiles the 
 batch)  # after warm: the same generate jobs through the local pool and Ray, one job at a time on the one GPU
   (cd /tmp && eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers 1 --avatars ${AVATARS:-2} --gpus-per-job 1 --json) 2>&1 \
     | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/batch.jsonl ;;
+inprocess)
+  python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/anny.txt
+  eval timeout 500 $T bench generate --device cuda --avatars 3 --profile --json 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/generate_in_process.jsonl ;;
+fitprofile)  # the outfit's fit under the profiler, and the profiler's own CUDA test
+  timeout 200 python3 $R fit --device cuda --template tshirt,trousers --profile 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/fit_profile.jsonl
+  REPO=$PWD; (cd /tmp && timeout 100 python3 -m pytest $REPO/tests/test_gpu_busy.py -q -p no:cacheprovider --rootdir=$REPO) 2>&1 | tail -4 | tee $OUT/tests_gpu_busy.txt ;;
 ism)  # needs the diffusers wheel (pack.sh --all); transformers is on the machine
   timeout 500 python3 $R ism --device cuda --iterations 6 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/ism.jsonl ;;
 vbd)

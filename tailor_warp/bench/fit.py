@@ -16,6 +16,12 @@ together (:func:`tailor_warp.fit.fit_garments`: on CUDA one graph runs every gar
 the row has both wall times (reports included), their ratio and the largest difference between
 the two fits' vertices; ``rows`` and ``rows_one_by_one`` are each garment's report figures.
 On the CPU the garments are fitted one after another either way.
+
+``--profile`` fits once more (the garments together where there are several) under torch's
+profiler (``tailor_warp.gpu_busy``): ``profile`` has the share of wall time the GPU was busy over
+the whole fit and over its setup-free parts (``fit iterations``, ``fit report``), which says
+whether the iterations are bound by the device or by the host launching them. The profiler slows
+launches, so that fit is not one of the timed ones.
 """
 
 from __future__ import annotations
@@ -33,15 +39,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--samples", type=int, help="surface samples per iteration (default: 50000 on CUDA, 5000 on the CPU)")
     parser.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA when available)")
     parser.add_argument("--eager", action="store_true", help="launch every iteration's kernels one by one (no CUDA graph)")
+    parser.add_argument("--profile", action="store_true", help="one fit more under the profiler: the GPU's busy share (CUDA)")
 
 
 def measure(args: argparse.Namespace) -> dict:
     from tailor_warp.body import build_body
     from tailor_warp.devices import resolve_device
+    from tailor_warp.errors import InvalidParameterError
     from tailor_warp.fit import FitSettings, fit_garment, fit_garments
     from tailor_warp.fit.graph import WARMUP_ITERATIONS
 
     device = resolve_device(args.device)
+    if args.profile and not device.startswith("cuda"):
+        raise InvalidParameterError("bench fit --profile measures the GPU's busy share: give --device cuda (or cuda:N)")
     body = build_body()
     items = [_item(template, body, device) for template in args.template.split(",")]
     # compile, and on CUDA capture and replay a graph both ways, so neither timing carries the first capture
@@ -54,8 +64,9 @@ def measure(args: argparse.Namespace) -> dict:
     started = time.perf_counter()
     alone = [fit_garment(garment, body, spec, guidance, settings=settings) for garment, spec, guidance in items]
     seconds_alone = time.perf_counter() - started
+    profile = {"profile": _profile(items, body, settings)} if args.profile else {}
     if len(items) == 1:
-        return _row(*alone[0], device)
+        return {**_row(*alone[0], device), **profile}
     started = time.perf_counter()
     together = fit_garments(items, body, settings=settings)
     seconds_together = time.perf_counter() - started
@@ -74,7 +85,22 @@ def measure(args: argparse.Namespace) -> dict:
                                           * 1000.0, 4),
         "rows": [_row(g, r, device) for g, r in together],
         "rows_one_by_one": [_row(g, r, device) for g, r in alone],
+        **profile,
     }
+
+
+def _profile(items, body, settings) -> dict:
+    """The GPU's busy share over one more fit of ``items`` (together), traced by the profiler."""
+    from tailor_warp.fit import fit_garments
+    from tailor_warp.gpu_busy import traced
+
+    started = time.perf_counter()
+    with traced() as trace:
+        fit_garments(items, body, settings=settings)
+    seconds = time.perf_counter() - started
+    busy = trace[0].busy_seconds()
+    return {"seconds": round(seconds, 3), "gpu_busy_seconds": round(busy, 4), "gpu_busy_share": round(busy / seconds, 4),
+            "stages": trace[0].span_rows()}
 
 
 def _item(template: str, body, device: str):

@@ -44,6 +44,7 @@ from tailor_warp.fit.report import (
 from tailor_warp.fit.settings import MEASURE_WEIGHT, FitSettings
 from tailor_warp.fit.targets import resolve_targets
 from tailor_warp.fit.verdict import PENETRATION_DEPTH, body_signed_distance, fit_checks, min_corner_deg, target_measure
+from tailor_warp.gpu_busy import span
 from tailor_warp.kernels import (
     angle_barrier_loss,
     blocking_loss,
@@ -131,7 +132,8 @@ def fit_garments(items: Sequence[tuple[Garment, GarmentSpec, str | Guidance]], b
 
     def run(fits: list[_GarmentFit]) -> list[tuple[Garment, FitReport]]:
         looping = time.perf_counter()
-        outputs = _iterate(fits, settings, device, progress)
+        with span("fit iterations"):  # named in a profiler's trace (tailor_warp.gpu_busy), free without one
+            outputs = _iterate(fits, settings, device, progress)
         shared = time.perf_counter() - looping
         return [fit.result(shared, losses) for fit, losses in zip(fits, outputs)]
 
@@ -237,9 +239,10 @@ class _GarmentFit:
             fitted_n = self.vertices().double().cpu().numpy()
         fitted = dataclasses.replace(self.garment, vertices=fitted_n * self.scale + self.center)
         seconds = self.setup_seconds + iterations_seconds + time.perf_counter() - started
-        report = _report(self.garment, fitted, self.body, self.blockers_m, self.targets, self.symmetric, self.guidance_name,
-                         self.settings, (seconds, iterations_seconds), {k: float(t) for k, t in outputs.items() if k != "loss"},
-                         self.captured)
+        with span("fit report"):
+            report = _report(self.garment, fitted, self.body, self.blockers_m, self.targets, self.symmetric, self.guidance_name,
+                             self.settings, (seconds, iterations_seconds), {k: float(t) for k, t in outputs.items() if k != "loss"},
+                             self.captured)
         return fitted, report
 
 

@@ -1,0 +1,74 @@
+"""Test the GPU's busy time read from a profiler trace (tailor_warp.gpu_busy).
+
+The interval union against a rasterised count on a fine grid; the spans and the device activity
+of a real trace on CUDA, where a Warp kernel runs inside one span and the host sleeps in another.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from tailor_warp.gpu_busy import Trace, span, traced, union_length
+
+
+def _rasterised(intervals: np.ndarray, step: float) -> float:
+    """Covered length by counting grid cells whose centre lies in some interval."""
+    centres = np.arange(intervals.min(), intervals.max(), step) + step / 2
+    covered = ((centres[:, None] >= intervals[:, 0]) & (centres[:, None] < intervals[:, 1])).any(axis=1)
+    return covered.sum() * step
+
+
+def test_union_length_counts_overlaps_once():
+    rng = np.random.default_rng(3)
+    starts = np.round(rng.uniform(0.0, 10.0, 40), 2)  # on the grid, so the raster is exact
+    intervals = np.stack([starts, starts + np.round(rng.uniform(0.0, 0.8, 40), 2)], axis=1)
+    expected = _rasterised(intervals, 0.001)
+    assert union_length(intervals) == pytest.approx(expected, abs=1e-9)
+    assert union_length(intervals) < np.diff(intervals, axis=1).sum()  # the random intervals do overlap
+    assert union_length(intervals[::-1]) == pytest.approx(expected, abs=1e-9)  # any order
+    assert union_length(np.zeros((0, 2))) == 0.0
+
+
+def test_busy_time_is_clipped_to_the_span_asked_for():
+    trace = Trace(np.array([[0.0, 2.0], [1.0, 3.0], [5.0, 6.0]]), ["a", "b", "a"],
+                  {"stage": [(0.5, 1.5), (5.5, 7.0)], "idle": [(3.5, 4.5)]})
+    assert trace.busy_seconds() == pytest.approx(4.0)
+    assert trace.busy_seconds(2.5, 5.5) == pytest.approx(1.0)
+    rows = trace.span_rows()
+    # "a" runs 1.0 s inside the first occurrence and 0.5 s inside the second, "b" 0.5 s
+    assert rows["stage"] == {"seconds": 2.5, "gpu_busy_seconds": 1.5, "gpu_busy_share": 0.6, "top_kernels": {"a": 1.5, "b": 0.5}}
+    assert rows["idle"]["gpu_busy_seconds"] == 0.0 and rows["idle"]["top_kernels"] == {}
+
+
+def test_a_trace_sees_a_warp_kernel_inside_its_span_and_none_while_the_host_sleeps():
+    torch = pytest.importorskip("torch")
+    if not torch.cuda.is_available():
+        pytest.skip("needs CUDA")
+    import warp as wp
+
+    @wp.kernel
+    def spin(x: wp.array(dtype=float), rounds: int):
+        i = wp.tid()
+        v = x[i]
+        for _ in range(rounds):
+            v = wp.sin(v) + 1.0
+        x[i] = v
+
+    x = wp.zeros(1 << 20, dtype=float, device="cuda:0")
+    wp.launch(spin, x.shape, inputs=[x, 10], device="cuda:0")  # compiled and loaded before the trace
+    wp.synchronize_device("cuda:0")
+    with traced() as out:
+        with span("work"):
+            for _ in range(20):
+                wp.launch(spin, x.shape, inputs=[x, 2000], device="cuda:0")
+            wp.synchronize_device("cuda:0")
+        with span("idle"):
+            time.sleep(0.05)
+    rows = out[0].span_rows()
+    assert rows["work"]["gpu_busy_share"] > 0.5, rows
+    assert "spin" in next(iter(rows["work"]["top_kernels"])), rows  # Warp's kernel name carries its Python name
+    assert rows["idle"]["gpu_busy_seconds"] < 0.002, rows
+    assert 0.04 < rows["idle"]["seconds"] < 0.5, rows
