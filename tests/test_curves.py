@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import warp as wp
 from scipy.spatial import cKDTree
 
 from tailor_warp.usd.curves import SCALP_TOLERANCE_M, kept_points, resampled, simplified
@@ -53,12 +54,16 @@ def drooping_strands(count: int, points: int, rng: np.random.Generator) -> np.nd
     return out
 
 
+DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
+
+
+@pytest.mark.parametrize("device", DEVICES)
 @pytest.mark.parametrize("points", [16, 45])
-def test_simplified_curve_stays_within_the_tolerance(points):
+def test_simplified_curve_stays_within_the_tolerance(points, device):
     rng = np.random.default_rng(5)
     strands = drooping_strands(30, points, rng)
     widths = np.linspace(80e-6, 24e-6, points)
-    counts, flat, kept_widths = simplified(strands, widths, SCALP_TOLERANCE_M)
+    counts, flat, kept_widths = simplified(strands, widths, SCALP_TOLERANCE_M, device=device)
     assert counts.sum() < 0.97 * strands.shape[0] * points  # it does drop points of these
     assert (counts >= 2).all() and counts.sum() == len(flat) == len(kept_widths)
     starts = np.cumsum(counts) - counts

@@ -26,8 +26,9 @@ always a point of the curve, so never less than the true closest distance. The c
 point alone would not do: dropping a point stretches the parameter over a longer segment, which
 slides it along the curve by millimetres without the curve moving.
 
-Which points are dropped: each interior point is tried once, straightest bend first, strand by
-strand in parallel, and stays out when the curves still agree. Dropping a point changes the
+Which points are dropped: each interior point is tried once, straightest bend first, and stays
+out when the curves still agree; the trials of a strand run in order in one Warp thread
+(``tailor_warp.kernels.curves``), the strands in parallel. Dropping a point changes the
 cubics from the second kept point before it to the second after; only those segments are
 compared (``WINDOW_SEGMENTS`` of them; the whole strand where the changed ones reach further).
 Points whose turn angle times their segments' length exceeds ``SCREEN`` tolerances are not tried
@@ -71,23 +72,23 @@ def _blend(p0, p1, p2, p3, t):
     return 0.5 * (2.0 * p1 + (p2 - p0) * t + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2 + (3.0 * (p1 - p2) + p3 - p0) * t3)
 
 
-def kept_points(points: np.ndarray, tolerance: float) -> np.ndarray:
+def kept_points(points: np.ndarray, tolerance: float, device: str | None = None) -> np.ndarray:
     """(S, P) bool: the control points each strand of ``points`` (S, P, 3) keeps within ``tolerance`` metres.
 
     Interior points are tried one at a time, each strand in its own order (the straightest bend
     first), and a point stays out when the curve without it is still within ``tolerance`` of the
-    full one.
+    full one. The trials run in Warp (``tailor_warp.kernels.curves``, one thread a strand) on
+    ``device`` (CUDA where there is one).
     """
+    import warp as wp
+
+    from tailor_warp.devices import resolve_device
+    from tailor_warp.kernels.curves import greedy_kept_kernel
+
     p = np.asarray(points, dtype=np.float64)
     strands, count = p.shape[:2]
-    kept = np.ones((strands, count), dtype=bool)
     if count <= 2 or strands == 0:
-        return kept
-    m = SAMPLES_PER_SEGMENT
-    grid = ((np.arange((count - 1) * m) + 0.5) / m).astype(np.float32)  # mid-samples: never on a point
-    s = np.broadcast_to(grid, (strands, len(grid)))
-    full = _Curves(p, kept)
-    on_full, along_full = full.at(s)
+        return np.ones((strands, count), dtype=bool)
     edge = np.diff(p, axis=1)
     length = np.linalg.norm(edge, axis=2)
     edge /= np.maximum(length, 1e-12)[..., None]
@@ -95,113 +96,20 @@ def kept_points(points: np.ndarray, tolerance: float) -> np.ndarray:
     order = np.argsort(turn, axis=1, kind="stable")
     # a point whose turn sweeps more than this beside it is never worth trying (keeping it is always safe)
     worth = np.take_along_axis(turn * 0.5 * (length[:, 1:] + length[:, :-1]) <= SCREEN * tolerance, order, axis=1)
-    order += 1
-    index = np.arange(count)
-    width = min(count - 1, WINDOW_SEGMENTS)
-    for r in range(count - 2):
-        act = np.flatnonzero(worth[:, r])
-        if not len(act):
-            break  # each strand tries its points straightest first: the rest turn more
-        j = order[act, r]
-        trial = kept[act]
-        trial[np.arange(len(act)), j] = False
-        # the full segments whose cubic changes: from the second kept point before j to the second after
-        a = np.where(trial & (index < j[:, None]), index, 0).max(axis=1)
-        b = np.where(trial & (index > j[:, None]), index, count - 1).min(axis=1)
-        a2 = np.where(trial & (index < a[:, None]), index, 0).max(axis=1)
-        b2 = np.where(trial & (index > b[:, None]), index, count - 1).min(axis=1)
-        start = np.clip(a2, 0, count - 1 - width)
-        fine = np.zeros(len(act), dtype=bool)
-        wide = b2 - a2 > width  # the changed segments overrun the window: compare the whole strand
-        for rows, first, span in ((np.flatnonzero(~wide), start[~wide], width), (np.flatnonzero(wide), None, count - 1)):
-            if len(rows):
-                fine[rows] = _within(p, act[rows], trial[rows], full, on_full, along_full, grid, first, span, tolerance)
-        kept[act[fine]] = trial[fine]
-    return kept
+    device = resolve_device(device)
+    kept = wp.ones((strands, count), dtype=wp.int32, device=device)
+    wp.launch(greedy_kept_kernel, strands, device=device,
+              inputs=[wp.array(p, dtype=wp.vec3d, device=device), wp.array((order + 1).astype(np.int32), device=device),
+                      wp.array(worth.astype(np.int32), device=device), count, min(count - 1, WINDOW_SEGMENTS),
+                      SAMPLES_PER_SEGMENT, SAMPLING_MARGIN * tolerance, kept])
+    return kept.numpy().astype(bool)
 
 
-def _within(p, strands, trial, full, on_full, along_full, grid, first, width, tolerance) -> np.ndarray:
-    """(S,) bool: whether the curves through the ``trial`` points of ``p[strands]`` agree with the
-    ``full`` ones (``on_full``, ``along_full`` at the samples ``grid``) within ``tolerance`` over
-    the ``width`` full segments from ``first`` on (the whole strand where ``first`` is None)."""
-    m = SAMPLES_PER_SEGMENT
-    first = np.zeros(len(strands), dtype=np.int64) if first is None else first
-    curves = _Curves(p[strands], trial, first, width)
-    sample = first[:, None] * m + np.arange(width * m)
-    here = grid[sample]
-    on_kept, along_kept = curves.at(here)
-    x, dx = on_full[strands[:, None], sample], along_full[strands[:, None], sample]
-    there = np.maximum(_closer(curves, x, here, on_kept, along_kept), _closer(full, on_kept, here, x, dx, strands))
-    return there.max(axis=1) <= SAMPLING_MARGIN * tolerance
-
-
-class _Curves:
-    """Pinned uniform Catmull-Rom curves through the ``kept`` points of ``p`` (S, P, 3), as one
-    cubic per segment of the full strand (segments of a simplified curve that span several full
-    segments repeat their cubic), parametrised by the full strand's point index ``s``: a segment
-    between kept points ``a`` and ``b`` spans ``s`` in [a, b]. Only the ``width`` full segments from
-    ``first`` (S,) on are built (every segment by default); ``at`` stays inside them."""
-
-    def __init__(self, p: np.ndarray, kept: np.ndarray, first: np.ndarray | None = None, width: int | None = None) -> None:
-        strands, count = kept.shape
-        self.count = count
-        self.width = count - 1 if width is None else width
-        self.first = np.zeros(strands, dtype=np.int64) if first is None else first
-        index = np.arange(count)
-        prev = np.maximum.accumulate(np.where(kept, index, -1), axis=1)
-        nxt = np.minimum.accumulate(np.where(kept, index, count)[:, ::-1], axis=1)[:, ::-1]
-        rows = np.arange(strands)[:, None]
-        slots = self.first[:, None] + np.arange(self.width)
-        a, b = prev[rows, slots], nxt[rows, slots + 1]
-        pa, pb = p[rows, a], p[rows, b]
-        p0 = np.where((a > 0)[..., None], p[rows, prev[rows, np.maximum(a - 1, 0)]], 2.0 * pa - pb)
-        p3 = np.where((b < count - 1)[..., None], p[rows, nxt[rows, np.minimum(b + 1, count - 1)]], 2.0 * pb - pa)
-        # per segment, flat: start, span and the cubic's 4 x 3 coefficients in one row of 14, float32
-        # (0.1 um at a metre), which halves the memory traffic that bounds the evaluation
-        table = np.empty((strands, self.width, 14), dtype=np.float32)
-        table[..., 0], table[..., 1] = a, b - a
-        table[..., 2:5] = pa
-        table[..., 5:8] = 0.5 * (pb - p0)
-        table[..., 8:11] = 0.5 * (2.0 * p0 - 5.0 * pa + 4.0 * pb - p3)
-        table[..., 11:14] = 0.5 * (3.0 * (pa - pb) + p3 - p0)
-        self.table = table.reshape(-1, 14)
-
-    def at(self, s: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(points, derivatives d/ds) at ``s`` (S, N) of the curves ``rows`` (all by default)."""
-        rows = np.arange(len(s)) if rows is None else rows
-        j = np.clip(np.floor(s).astype(np.int64) - self.first[rows, None], 0, self.width - 1)
-        row = np.take(self.table, (j + self.width * rows[:, None]).ravel(), axis=0)
-        span = row[:, 1:2]
-        t = (s.reshape(-1, 1) - row[:, :1]) / span
-        c0, c1, c2, c3 = row[:, 2:5], row[:, 5:8], row[:, 8:11], row[:, 11:14]
-        shape = (*s.shape, 3)
-        return ((c0 + t * (c1 + t * (c2 + t * c3))).reshape(shape),
-                ((c1 + t * (2.0 * c2 + 3.0 * t * c3)) / span).reshape(shape))
-
-    def lo_hi(self, rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(S, 1) ends of the parameter range the built segments cover."""
-        first = self.first if rows is None else self.first[rows]
-        return first[:, None].astype(np.float64), (first + self.width)[:, None].astype(np.float64)
-
-
-def _closer(curves: _Curves, x: np.ndarray, s: np.ndarray, point: np.ndarray, along: np.ndarray,
-            rows: np.ndarray | None = None) -> np.ndarray:
-    """(S, N) distances from ``x`` to ``curves`` (their ``rows``), given the curves' ``point`` and
-    derivative ``along`` at ``s``: the lesser of the distance to that point and to the point one
-    Gauss-Newton step toward the closest one. Both are points of the curve, so this is never less
-    than the true closest distance (an upper bound, what a tolerance needs); the step takes out the
-    slip of a corresponding point along the curve."""
-    offset = x - point
-    step = np.einsum("snd,snd->sn", offset, along) / np.maximum(np.einsum("snd,snd->sn", along, along), 1e-18)
-    lo, hi = curves.lo_hi(rows)
-    moved, _ = curves.at(np.clip(s + np.clip(step, -1.0, 1.0), lo, hi), rows)
-    return np.minimum(np.linalg.norm(offset, axis=2), np.linalg.norm(x - moved, axis=2))
-
-
-def simplified(points: np.ndarray, widths: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def simplified(points: np.ndarray, widths: np.ndarray, tolerance: float,
+               device: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(curve vertex counts (S,), points (sum, 3), widths (sum,)): ``points`` (S, P, 3) with only
-    the control points :func:`kept_points` keeps, each with its own width from ``widths`` (P,)."""
-    kept = kept_points(points, tolerance)
+    the control points :func:`kept_points` keeps (on ``device``), each with its own width from ``widths`` (P,)."""
+    kept = kept_points(points, tolerance, device)
     return (kept.sum(axis=1).astype(np.int32), np.asarray(points)[kept],
             np.broadcast_to(np.asarray(widths), kept.shape)[kept])
 
