@@ -90,7 +90,9 @@ def traced() -> Iterator[list[Trace]]:
     device, names, spans = [], [], {}
     for event in prof.profiler.kineto_results.events():
         start, end = event.start_ns() * 1e-9, (event.start_ns() + event.duration_ns()) * 1e-9
-        if event.device_type().name == "CUDA":
+        # the profiler mirrors each host span onto the GPU's timeline as a user annotation: a
+        # range, not work the device did
+        if event.device_type().name == "CUDA" and not event.is_user_annotation():
             device.append((start, end))
             names.append(event.name())
         elif event.name().startswith(SPAN_PREFIX):

@@ -67,7 +67,14 @@ def test_a_trace_sees_a_warp_kernel_inside_its_span_and_none_while_the_host_slee
             wp.synchronize_device("cuda:0")
         with span("idle"):
             time.sleep(0.05)
+        with span("gap"):  # two short kernels 50 ms apart: the profiler's annotation of the span covers the gap
+            wp.launch(spin, x.shape, inputs=[x, 10], device="cuda:0")
+            wp.synchronize_device("cuda:0")
+            time.sleep(0.05)
+            wp.launch(spin, x.shape, inputs=[x, 10], device="cuda:0")
+            wp.synchronize_device("cuda:0")
     rows = out[0].span_rows()
+    assert rows["gap"]["gpu_busy_share"] < 0.2, rows  # work the device did, not the annotation's range
     assert rows["work"]["gpu_busy_share"] > 0.5, rows
     assert "spin" in next(iter(rows["work"]["top_kernels"])), rows  # Warp's kernel name carries its Python name
     assert rows["idle"]["gpu_busy_seconds"] < 0.002, rows
