@@ -110,7 +110,7 @@ def window_agrees(p: wp.array2d(dtype=wp.vec3d), kept: wp.array2d(dtype=wp.int32
             on_full, along_full = cubic_point(whole, s), cubic_tangent(whole, s)
             to_kept = closer_distance(p, kept, strand, count, 0, trial, seg, on_full, s, on_kept, along_kept, first, first + width)
             to_full = closer_distance(p, kept, strand, count, 1, whole, seg, on_kept, s, on_full, along_full, 0, count - 1)
-            if wp.max(to_kept, to_full) > limit:
+            if not (wp.max(to_kept, to_full) <= limit):  # NaN disagrees too
                 return False
     return True
 
@@ -118,7 +118,7 @@ def window_agrees(p: wp.array2d(dtype=wp.vec3d), kept: wp.array2d(dtype=wp.int32
 @wp.kernel
 def greedy_kept_kernel(p: wp.array2d(dtype=wp.vec3d), order: wp.array2d(dtype=wp.int32), worth: wp.array2d(dtype=wp.int32),
                        count: int, window: int, samples: int, limit: wp.float64, kept: wp.array2d(dtype=wp.int32)):
-    """``kept`` (all ones on entry): each strand's interior points tried in ``order`` where ``worth``,
+    """``kept`` (all ones on entry): each strand's interior points tried in ``order`` wherever ``worth``,
     each left out when the curve without it agrees with the full one over the segments it changes
     (from the second kept point before it to the second after; the whole strand where those span
     more than ``window`` segments)."""

@@ -6,20 +6,24 @@ the device spends in kernels, copies and memsets says which side limits it. torc
 and Newton's, those replayed from CUDA graphs, copies and memsets alike. Activities on several
 streams overlap, so busy time is the length of the union of their intervals, not their sum.
 
-Spans are named on the host with ``torch.profiler.record_function``: ``generate`` names its
-stages ``tailor:STAGE`` when asked (``GenerateSettings.trace_stages``), and the trace's record
+Spans are named on the host with ``torch.profiler.record_function`` (:func:`span`): ``generate``
+names each stage ``tailor:STAGE``, the fit its iterations and its report, and the trace's record
 of each gives its interval on the same clock as the device activities.
 """
 
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+import sys
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from tailor_warp.errors import InvalidParameterError
+
 SPAN_PREFIX = "tailor:"
+DEVICE_WORK = ("kernel", "gpu_memcpy", "gpu_memset")  # Kineto's activity types of work the device does
 
 
 TOP_KERNELS = 3  # the device activities a span's row names, longest first
@@ -69,39 +73,62 @@ def union_length(intervals: np.ndarray) -> float:
         return 0.0
     intervals = intervals[np.argsort(intervals[:, 0], kind="stable")]
     reach = np.maximum.accumulate(intervals[:, 1])
-    # an interval starts a new covered run where it begins after everything before it has ended
+    # an interval starts a new covered run where it begins after everything before it has ended;
+    # a run ends where the reach stands at its last interval
     new = np.concatenate([[True], intervals[1:, 0] > reach[:-1]])
-    run = np.cumsum(new) - 1
-    starts = intervals[new, 0]
-    ends = np.zeros(len(starts))
-    np.maximum.at(ends, run, intervals[:, 1])
-    return float((ends - starts).sum())
+    last = np.concatenate([new[1:], [True]])
+    return float((reach[last] - intervals[new, 0]).sum())
+
+
+def trace_of(events: Iterable) -> Trace:
+    """The :class:`Trace` of Kineto events (``torch.profiler.profile().profiler.kineto_results.events()``).
+
+    Device work is the CUDA events of kind kernel, memcpy and memset. Spans are the host's
+    ``tailor:`` ranges; the profiler also mirrors each of them onto the GPU's timeline (a
+    ``gpu_user_annotation`` from its first kernel to its last), which is neither work nor a span.
+    """
+    device, names, spans = [], [], {}
+    for event in events:
+        start, end = event.start_ns() * 1e-9, (event.start_ns() + event.duration_ns()) * 1e-9
+        kind = event.device_type().name
+        if kind == "CUDA" and event.activity_type() in DEVICE_WORK:
+            device.append((start, end))
+            names.append(event.name())
+        elif kind == "CPU" and event.name().startswith(SPAN_PREFIX):
+            spans.setdefault(event.name()[len(SPAN_PREFIX):], []).append((start, end))
+    return Trace(np.array(device, dtype=np.float64).reshape(-1, 2), names, spans)
 
 
 @contextlib.contextmanager
 def traced() -> Iterator[list[Trace]]:
     """Profile the block (host spans and CUDA activity); the list it yields holds the block's
-    :class:`Trace` once the block ends."""
+    :class:`Trace` once the block ends. Needs torch with CUDA: on a CPU build the profiler sees no
+    device, and every share would read 0."""
     from torch.profiler import ProfilerActivity, profile
 
+    check_traceable()
     out: list[Trace] = []
     with profile(activities=[ProfilerActivity.CPU, ProfilerActivity.CUDA]) as prof:
         yield out
-    device, names, spans = [], [], {}
-    for event in prof.profiler.kineto_results.events():
-        start, end = event.start_ns() * 1e-9, (event.start_ns() + event.duration_ns()) * 1e-9
-        # the profiler mirrors each host span onto the GPU's timeline as a user annotation: a
-        # range, not work the device did
-        if event.device_type().name == "CUDA" and not event.is_user_annotation():
-            device.append((start, end))
-            names.append(event.name())
-        elif event.name().startswith(SPAN_PREFIX):
-            spans.setdefault(event.name()[len(SPAN_PREFIX):], []).append((start, end))
-    out.append(Trace(np.array(device, dtype=np.float64).reshape(-1, 2), names, spans))
+    out.append(trace_of(prof.profiler.kineto_results.events()))
+
+
+def check_traceable(device: str = "cuda") -> None:
+    """Raise unless a trace can see ``device``'s work: a CUDA device, and torch built with CUDA."""
+    import torch
+
+    if not device.startswith("cuda"):
+        raise InvalidParameterError(f"a GPU busy trace measures a CUDA device: got {device!r}, expected cuda or cuda:N")
+    if not torch.cuda.is_available():
+        raise InvalidParameterError("a GPU busy trace needs torch with CUDA: this torch sees no CUDA device")
 
 
 def span(name: str) -> contextlib.AbstractContextManager:
-    """A host span named ``name`` in any trace being recorded."""
+    """A host span named ``name`` in any trace being recorded. Without torch imported no trace
+    can be recording, so the span costs nothing; with it, a ``record_function`` costs about a
+    microsecond while no profiler runs."""
+    if "torch" not in sys.modules:
+        return contextlib.nullcontext()
     from torch.profiler import record_function
 
     return record_function(SPAN_PREFIX + name)

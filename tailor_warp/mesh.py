@@ -21,13 +21,18 @@ def edge_face_pairs(faces: np.ndarray) -> np.ndarray:
     sorted_edges, sorted_faces = edge_of[order], face_of[order]
     starts = np.flatnonzero(np.r_[True, sorted_edges[1:] != sorted_edges[:-1]])
     counts = np.diff(np.r_[starts, len(sorted_edges)])
-    pairs = [
-        (sorted_faces[s + a], sorted_faces[s + b])
-        for s, c in zip(starts[counts > 1], counts[counts > 1])
-        for a in range(c)
-        for b in range(a + 1, c)
-    ]
-    return np.asarray(pairs, dtype=np.int32).reshape(-1, 2)
+    # every (a, b), a < b, of each edge's c faces, edge by edge: the c (c - 1) / 2 pairs of an
+    # edge are laid out by one index table per distinct c (2 at every manifold edge)
+    blocks, order_of = [], []
+    for c in np.unique(counts[counts > 1]):
+        a, b = np.triu_indices(c, 1)
+        first = starts[counts == c][:, None]
+        blocks.append(np.stack([sorted_faces[first + a], sorted_faces[first + b]], axis=2).reshape(-1, 2))
+        order_of.append(np.repeat(first[:, 0], len(a)))
+    if not blocks:
+        return np.zeros((0, 2), dtype=np.int32)
+    keep = np.argsort(np.concatenate(order_of), kind="stable")  # back to edge order
+    return np.concatenate(blocks)[keep].astype(np.int32)
 
 
 def triangle_strain(rest: np.ndarray, deformed: np.ndarray, faces: np.ndarray) -> np.ndarray:

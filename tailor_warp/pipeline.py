@@ -40,6 +40,7 @@ from tailor_warp import __version__
 from tailor_warp.atomic import ensure_writable_dir, write_json_atomic
 from tailor_warp.cache import body_key, cached_stage, fit_key, garment_key, is_cached, package_versions, settle_key, simcheck_key
 from tailor_warp.errors import InvalidParameterError, check_range
+from tailor_warp.gpu_busy import span
 from tailor_warp.spec import AvatarSpec, GarmentSpec
 
 log = logging.getLogger(__name__)
@@ -82,9 +83,6 @@ class GenerateSettings:
     # on CUDA, the garments not yet cached are fitted together (tailor_warp.fit.fit_garments): one
     # CUDA graph runs every garment's iteration; the measure guidance only, ISM keeps one model at a time
     fit_together: bool = True
-    # each stage runs in a profiler span named tailor:STAGE (tailor_warp.gpu_busy), so a trace
-    # recorded around generate says how long the GPU was busy in each
-    trace_stages: bool = False
 
 
 def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
@@ -105,7 +103,7 @@ def generate(prompt: str | AvatarSpec, out_dir: Path | str, seed: int = 0,
 
     def stage(name: str, run: Callable[[], T]) -> T:
         started = time.perf_counter()
-        with _span(settings, name):
+        with span(name):
             result = run()
         seconds[name] = round(time.perf_counter() - started, 3)
         mine = [hit for entry, hit in hits.items() if entry.split(":")[0] == name]
@@ -160,7 +158,7 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
     sim_later = helpers.cached_later(cache_dir, "simcheck", sim_key, partial(_simchecked, fitted, body, helpers.settings), settings, hits)
 
     def simulated():
-        with _span(settings, "simcheck"):  # a helper's simcheck shows as this process waiting
+        with span("simcheck"):  # a helper's simcheck shows as this process waiting
             sim, took = sim_later()
         seconds["simcheck"] = round(took, 3)
         log.info("%-9s %6.1f s%s", "simcheck", seconds["simcheck"], " (1 of 1 cached)" if hits["simcheck"] else "")
@@ -180,15 +178,6 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
     for failure in summary["fit_failures"]:
         log.warning("fit: %s", failure)
     return summary
-
-
-def _span(settings: GenerateSettings, name: str) -> contextlib.AbstractContextManager:
-    """The profiler span of stage ``name`` where ``settings.trace_stages`` asks for one."""
-    if not settings.trace_stages:
-        return contextlib.nullcontext()
-    from tailor_warp.gpu_busy import span
-
-    return span(name)
 
 
 def _spec(prompt: str | AvatarSpec, seed: int, settings: GenerateSettings) -> tuple[AvatarSpec, list[str]]:
@@ -441,7 +430,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
     started = time.perf_counter()
     scratch = out_dir.with_name(f".{out_dir.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
-        with _span(settings, "usd"):
+        with span("usd"):
             avatar = write_avatar(scratch / "avatar.usda", body, settings.layer_format)
             author_asset_info(avatar, out_dir.name, spec.prompt, spec.to_dict())
             _write_textures(scratch, garments, textures)
@@ -451,7 +440,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
             if hair is not None:
                 from tailor_warp.hair import write_hair_layer
 
-                write_hair_layer(avatar, hair, body)
+                write_hair_layer(avatar, hair, body, device=settings.device)
         writing = time.perf_counter() - started
         started = time.perf_counter()
         if settings.previews:
@@ -460,13 +449,13 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
 
             colors = [g.colors_rgb[0] if g.colors_rgb else None for g in spec.garments]
             albedos = [t.albedo for t in textures] if textures else None
-            with _span(settings, "previews"):
+            with span("previews"):
                 render_previews(avatar_meshes(body, garments, colors, albedos), scratch / "previews", device=settings.device,
                                 strands=preview_strands(hair) if hair is not None else None)
         seconds["previews"] = round(time.perf_counter() - started, 3)
         sim = simulated()
         started = time.perf_counter()
-        with _span(settings, "usd"):
+        with span("usd"):
             if sim.positions:
                 write_drape_layer(avatar, sim.positions, sim.vertex_strain, sim.fps)
             errors = validation_errors(avatar)

@@ -81,6 +81,14 @@ def test_simplified_curve_stays_within_the_tolerance(points, device):
     assert worst > 0.2 * SCALP_TOLERANCE_M  # the tolerance is used, not far undershot
 
 
+@pytest.mark.skipif(len(DEVICES) < 2, reason="needs CUDA")
+def test_the_kernel_keeps_the_same_points_on_every_device():
+    strands = drooping_strands(200, 16, np.random.default_rng(8))
+    kept = [kept_points(strands, SCALP_TOLERANCE_M, device=d) for d in DEVICES]
+    assert kept[0].sum() < 0.97 * kept[0].size
+    np.testing.assert_array_equal(kept[0], kept[1])
+
+
 def test_straight_strand_drops_most_of_its_points():
     # the removal is greedy (one point at a time, each kept out only while the curve still agrees),
     # so it need not reach the two points a line needs; it must come near

@@ -218,6 +218,15 @@ def test_triangle_quality_figures():
     # three faces on one edge (a non-manifold seam): every pair of them meets there
     fan = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
     assert sorted(map(sorted, edge_face_pairs(fan).tolist())) == [[0, 1], [0, 2], [1, 2]]
+    # on a manifold mesh the pairs are trimesh's face adjacency, each once; a fan of 4 on a seam adds its 6 pairs
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    pairs = {tuple(sorted(p)) for p in edge_face_pairs(sphere.faces).tolist()}
+    assert len(pairs) == len(edge_face_pairs(sphere.faces)) == len(sphere.face_adjacency)
+    assert pairs == {tuple(sorted(p)) for p in sphere.face_adjacency.tolist()}
+    seam = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4], [1, 0, 5], [2, 1, 6]])
+    assert sorted(map(sorted, edge_face_pairs(seam).tolist())) == [[0, 1], [0, 2], [0, 3], [0, 4], [1, 2], [1, 3], [2, 3]]
 
 
 def test_mirror_error_is_zero_for_mirrored_points_and_the_offset_otherwise():

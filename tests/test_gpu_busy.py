@@ -11,7 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from tailor_warp.gpu_busy import Trace, span, traced, union_length
+from tailor_warp.errors import InvalidParameterError
+from tailor_warp.gpu_busy import Trace, check_traceable, span, trace_of, traced, union_length
 
 
 def _rasterised(intervals: np.ndarray, step: float) -> float:
@@ -43,6 +44,54 @@ def test_busy_time_is_clipped_to_the_span_asked_for():
     assert rows["idle"]["gpu_busy_seconds"] == 0.0 and rows["idle"]["top_kernels"] == {}
 
 
+class _Event:
+    """A Kineto event as ``trace_of`` reads it."""
+
+    def __init__(self, name, device, activity, start_s, end_s):
+        self._name, self._device, self._activity = name, device, activity
+        self._start, self._duration = int(start_s * 1e9), int((end_s - start_s) * 1e9)
+
+    def name(self):
+        return self._name
+
+    def device_type(self):
+        return type("DeviceType", (), {"name": self._device})
+
+    def activity_type(self):
+        return self._activity
+
+    def start_ns(self):
+        return self._start
+
+    def duration_ns(self):
+        return self._duration
+
+
+def test_the_profilers_gpu_copy_of_a_span_is_neither_work_nor_a_span():
+    events = [
+        _Event("tailor:fit", "CPU", "user_annotation", 1.0, 3.0),
+        _Event("tailor:fit", "CUDA", "gpu_user_annotation", 1.2, 2.9),  # from its first kernel to its last
+        _Event("cudaLaunchKernel", "CPU", "cuda_runtime", 1.1, 1.1001),
+        _Event("step_kernel", "CUDA", "kernel", 1.2, 1.3),
+        _Event("Memcpy DtoH (Device -> Pinned)", "CUDA", "gpu_memcpy", 2.8, 2.9),
+        _Event("aten::add", "CPU", "cpu_op", 1.5, 1.6),
+    ]
+    trace = trace_of(events)
+    assert trace.spans == {"fit": [(1.0, 3.0)]}
+    assert trace.names == ["step_kernel", "Memcpy DtoH (Device -> Pinned)"]
+    row = trace.span_rows()["fit"]
+    assert row["seconds"] == pytest.approx(2.0) and row["gpu_busy_seconds"] == pytest.approx(0.2)
+
+
+def test_a_trace_needs_a_cuda_device_and_torch_built_for_it():
+    with pytest.raises(InvalidParameterError, match="measures a CUDA device: got 'cpu'"):
+        check_traceable("cpu")
+    torch = pytest.importorskip("torch")
+    if not torch.cuda.is_available():
+        with pytest.raises(InvalidParameterError, match="needs torch with CUDA"):
+            check_traceable("cuda:0")
+
+
 def test_a_trace_sees_a_warp_kernel_inside_its_span_and_none_while_the_host_sleeps():
     torch = pytest.importorskip("torch")
     if not torch.cuda.is_available():
@@ -62,9 +111,11 @@ def test_a_trace_sees_a_warp_kernel_inside_its_span_and_none_while_the_host_slee
     wp.synchronize_device("cuda:0")
     with traced() as out:
         with span("work"):
+            started = time.perf_counter()
             for _ in range(20):
                 wp.launch(spin, x.shape, inputs=[x, 2000], device="cuda:0")
             wp.synchronize_device("cuda:0")
+            wall = time.perf_counter() - started
         with span("idle"):
             time.sleep(0.05)
         with span("gap"):  # two short kernels 50 ms apart: the profiler's annotation of the span covers the gap
@@ -74,6 +125,7 @@ def test_a_trace_sees_a_warp_kernel_inside_its_span_and_none_while_the_host_slee
             wp.launch(spin, x.shape, inputs=[x, 10], device="cuda:0")
             wp.synchronize_device("cuda:0")
     rows = out[0].span_rows()
+    assert len(out[0].spans["work"]) == 1 and rows["work"]["seconds"] == pytest.approx(wall, rel=0.2, abs=0.002), rows
     assert rows["gap"]["gpu_busy_share"] < 0.2, rows  # work the device did, not the annotation's range
     assert rows["work"]["gpu_busy_share"] > 0.5, rows
     assert "spin" in next(iter(rows["work"]["top_kernels"])), rows  # Warp's kernel name carries its Python name

@@ -31,8 +31,8 @@ out when the curves still agree; the trials of a strand run in order in one Warp
 (``tailor_warp.kernels.curves``), the strands in parallel. Dropping a point changes the
 cubics from the second kept point before it to the second after; only those segments are
 compared (``WINDOW_SEGMENTS`` of them; the whole strand where the changed ones reach further).
-Points whose turn angle times their segments' length exceeds ``SCREEN`` tolerances are not tried
-(keeping a point is always safe): on the demo groom that keeps the same points in half the time.
+Points whose turn angle times their segments' length exceeds ``SCREEN`` tolerances are not tried:
+keeping a point is always safe.
 
 Widths are not re-fitted: the taper is linear in the point index, which is linear in arc length
 (the points are evenly spaced), so each kept point keeps its own width from the full strand's

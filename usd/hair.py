@@ -51,13 +51,13 @@ HAIR_PATH = f"{AVATAR_PATH}/Hair"
 HAIR_STEM = "hair"
 
 
-def hair_stage(hair: Hair, body: Body) -> Usd.Stage:
-    """The hair layer as an in-memory stage."""
+def hair_stage(hair: Hair, body: Body, device: str | None = None) -> Usd.Stage:
+    """The hair layer as an in-memory stage (strands simplified on ``device``)."""
     stage = skinned_layer_stage()
     scope = UsdGeom.Scope.Define(stage, HAIR_PATH).GetPrim()
     _author_spec(scope, hair)
     for groom in hair.grooms:
-        _define_curves(stage, groom, body.skeleton.joint_names.index(groom.joint))
+        _define_curves(stage, groom, body.skeleton.joint_names.index(groom.joint), device)
     return stage
 
 
@@ -75,11 +75,11 @@ def _author_spec(prim: Usd.Prim, hair: Hair) -> None:
          "facial_hair": hair.spec.facial_hair, "prompt": hair.spec.prompt}, sort_keys=True))
 
 
-def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int) -> UsdGeom.BasisCurves:
+def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int, device: str | None) -> UsdGeom.BasisCurves:
     curves = UsdGeom.BasisCurves.Define(stage, f"{HAIR_PATH}/{groom.name}")
     count = groom.points.shape[1]
     tolerance = tolerance_for(groom.region)
-    counts, points, widths = simplified(groom.points, groom.widths, tolerance)
+    counts, points, widths = simplified(groom.points, groom.widths, tolerance, device)
     points = np.ascontiguousarray(points, dtype=np.float32)
     widths = np.ascontiguousarray(widths, dtype=np.float32)
     curves.CreateTypeAttr(UsdGeom.Tokens.cubic)
@@ -113,8 +113,10 @@ def _define_curves(stage: Usd.Stage, groom: Groom, joint_index: int) -> UsdGeom.
     return curves
 
 
-def write_hair_layer(avatar_usda: Path | str, hair: Hair, body: Body) -> Path:
+def write_hair_layer(avatar_usda: Path | str, hair: Hair, body: Body, device: str | None = None) -> Path:
     """Write ``hair.usdc`` (``.usda`` for a text avatar) beside ``avatar_usda`` and bring it in as a payload; returns its path.
+
+    The strands are simplified on ``device`` (CUDA where there is one by default).
 
     Writing again replaces the layer (another hairstyle) without touching the others.
     """
@@ -122,7 +124,7 @@ def write_hair_layer(avatar_usda: Path | str, hair: Hair, body: Body) -> Path:
     if not avatar.is_file():
         raise InputFileError(f"avatar {str(avatar)!r} does not exist: expected an avatar.usda written by 'tailor body'")
     name = layer_file(avatar, HAIR_STEM)
-    layer = export_with_sublayers(hair_stage(hair, body), avatar.parent / name,
+    layer = export_with_sublayers(hair_stage(hair, body, device), avatar.parent / name,
                                   [f"./{n}" for n in sublayer_named(avatar, BODY_STEM)])
     add_payload(avatar, HAIR_PATH, f"./{name}")
     update_extents_hint(avatar)

@@ -45,13 +45,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def measure(args: argparse.Namespace) -> dict:
     from tailor_warp.body import build_body
     from tailor_warp.devices import resolve_device
-    from tailor_warp.errors import InvalidParameterError
     from tailor_warp.fit import FitSettings, fit_garment, fit_garments
     from tailor_warp.fit.graph import WARMUP_ITERATIONS
+    from tailor_warp.gpu_busy import check_traceable
 
     device = resolve_device(args.device)
-    if args.profile and not device.startswith("cuda"):
-        raise InvalidParameterError("bench fit --profile measures the GPU's busy share: give --device cuda (or cuda:N)")
+    if args.profile:
+        check_traceable(device)
     body = build_body()
     items = [_item(template, body, device) for template in args.template.split(",")]
     # compile, and on CUDA capture and replay a graph both ways, so neither timing carries the first capture
@@ -94,10 +94,10 @@ def _profile(items, body, settings) -> dict:
     from tailor_warp.fit import fit_garments
     from tailor_warp.gpu_busy import traced
 
-    started = time.perf_counter()
     with traced() as trace:
+        started = time.perf_counter()
         fit_garments(items, body, settings=settings)
-    seconds = time.perf_counter() - started
+        seconds = time.perf_counter() - started
     busy = trace[0].busy_seconds()
     return {"seconds": round(seconds, 3), "gpu_busy_seconds": round(busy, 4), "gpu_busy_share": round(busy / seconds, 4),
             "stages": trace[0].span_rows()}

@@ -29,6 +29,8 @@ import resource
 import tempfile
 import time
 
+import numpy as np
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from tailor_warp.pipeline import DEFAULT_PROMPT
@@ -48,11 +50,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def measure(args: argparse.Namespace) -> dict:
     from tailor_warp.devices import resolve_device
-    from tailor_warp.errors import InvalidParameterError, check_range
+    from tailor_warp.errors import check_range
+    from tailor_warp.gpu_busy import check_traceable
 
     check_range("bench generate", "avatars", args.avatars, 1, 100)
-    if args.profile and not resolve_device(args.device).startswith("cuda"):
-        raise InvalidParameterError("bench generate --profile measures the GPU's busy share: give --device cuda (or cuda:N)")
+    if args.profile:
+        check_traceable(resolve_device(args.device))
     runs = [_one_avatar(args, args.seed + k) for k in range(args.avatars)]
     first = runs[0]
     row = {
@@ -79,14 +82,14 @@ def measure(args: argparse.Namespace) -> dict:
             "warm_seconds_total": round(total, 2),
             "warm_cpu_seconds_total": round(sum(r["cpu_seconds"] for r in warm) / len(warm), 2),
             "warm_avatars_per_hour": round(3600.0 / total, 1),
-            **{f"warm_seconds_{stage}": round(sum(r["summary"]["seconds"].get(stage, 0.0) for r in warm) / len(warm), 3)
+            **{f"warm_seconds_{stage}": round(float(np.mean([r["summary"]["seconds"][stage] for r in warm if stage in r["summary"]["seconds"]])), 3)
                for stage in first["summary"]["seconds"]},
         })
     if args.profile:
         from tailor_warp.gpu_busy import traced
 
         with traced() as trace:
-            profiled = _one_avatar(args, args.seed + args.avatars, trace_stages=True)
+            profiled = _one_avatar(args, args.seed + args.avatars)
         busy = trace[0].busy_seconds()
         row["profile"] = {"seconds": round(profiled["seconds"], 2), "gpu_busy_seconds": round(busy, 3),
                           "gpu_busy_share": round(busy / profiled["seconds"], 4), "stages": trace[0].span_rows()}
@@ -94,14 +97,14 @@ def measure(args: argparse.Namespace) -> dict:
     return row
 
 
-def _one_avatar(args: argparse.Namespace, seed: int, trace_stages: bool = False) -> dict:
+def _one_avatar(args: argparse.Namespace, seed: int) -> dict:
     """One avatar of ``seed`` into a scratch folder with a fresh stage cache: its summary and times."""
     from tailor_warp.pipeline import GenerateSettings, generate
 
     with tempfile.TemporaryDirectory(prefix="tailor-bench-") as scratch:
         settings = GenerateSettings(fit_iterations=args.iters, fit_samples=args.samples, sim_frames=args.frames,
                                     device=args.device, cache_dir=os.path.join(scratch, "cache"), progress=False,
-                                    fit_together=not args.fit_one_by_one, trace_stages=trace_stages)
+                                    fit_together=not args.fit_one_by_one)
         started, started_cpu = time.perf_counter(), time.process_time()
         summary = generate(args.prompt, os.path.join(scratch, "avatar"), seed=seed, settings=settings)
         seconds, cpu = time.perf_counter() - started, time.process_time() - started_cpu

@@ -17,11 +17,11 @@ from tailor_warp.hair.styles import CURLS, DENSITIES, FACIAL, LENGTHS_M, STYLES,
 from tailor_warp.types import Groom, Hair
 
 
-def write_hair_layer(avatar_usda: str | Path, hair: Hair, body) -> Path:
-    """Write ``hair.usdc`` beside ``avatar_usda`` and add it to the avatar's sublayers."""
+def write_hair_layer(avatar_usda: str | Path, hair: Hair, body, device: str | None = None) -> Path:
+    """Write ``hair.usdc`` beside ``avatar_usda`` and add it to the avatar's sublayers (strands simplified on ``device``)."""
     from tailor_warp.usd.hair import write_hair_layer as write
 
-    return write(avatar_usda, hair, body)
+    return write(avatar_usda, hair, body, device)
 
 
 __all__ = [

@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     spec = dataclasses.replace(spec, **{k: v for k, v in changes.items() if v is not None})
     seed = args.seed if args.seed is not None else (earlier.seed if earlier is not None else 0)
     hair = grow_hair(spec, body, garments, density=args.density, seed=seed, device=args.device)
-    layer = write_hair_layer(avatar, hair, body)
+    layer = write_hair_layer(avatar, hair, body, device=args.device)
     errors = validation_errors(avatar)
     if errors:  # our own writer broke the contract: a bug
         raise RuntimeError(f"{avatar} fails USD validation after writing {layer}: {errors}")

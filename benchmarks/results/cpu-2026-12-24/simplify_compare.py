@@ -11,8 +11,6 @@ import importlib.util
 import sys
 import time
 
-import numpy as np
-
 from tailor_warp.usd.curves import kept_points, tolerance_for
 from tailor_warp.usd.hair import read_hair
 
