@@ -137,3 +137,29 @@ def test_not_ready_exit_code_three(outfits, tmp_path, capsys):
     assert main(["simcheck", str(path), "--frames", "55", "--no-write", "--json"]) == 3
     failures = json.loads(capsys.readouterr().out)["failures"]
     assert any("rest_penetration_depth" in line for line in failures)
+
+
+def test_the_checks_tell_outside_from_inside_where_the_pseudo_normal_sign_fails():
+    """Under the average body's arm (a hoodie vertex of the settle matrix, 2026-12-24) Warp's pseudo-normal
+    sign reads a point 9.5 cm outside the body as 9.5 cm inside; simcheck's depth checks must say outside,
+    as libigl's winding number does."""
+    import igl
+
+    from tailor_warp.body import build_body
+    from tailor_warp.kernels import body_mesh, signed_distance
+    from tailor_warp.types import Garment
+
+    body = build_body()
+    point = np.array([[0.23346934, 1.08034122, 0.03963863]])
+    outside, _, _, _ = igl.signed_distance(point, body.vertices, body.faces.astype(np.int64),
+                                           sign_type=igl.SIGNED_DISTANCE_TYPE_FAST_WINDING_NUMBER)
+    assert outside[0] > 0.09
+    assert signed_distance(point, body_mesh(body.vertices, body.faces, device="cpu", sign="normal"))[0] < -0.09  # the failure
+    # a 1 cm patch there: its fitted vertices are all outside, so the rest depth check reads 0
+    v = point + np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.0, 0.0, 0.01], [0.01, 0.0, 0.01]])
+    f = np.array([[0, 2, 1], [1, 2, 3]])
+    patch = Garment("patch", "synthetic_patch", "upper", v, f, np.zeros((1, 2), np.float32), np.zeros_like(f), ["patch"],
+                    np.zeros(len(f), np.int32), {}, -np.ones(4, np.int32), np.zeros((4, 1), np.int32), np.ones((4, 1), np.float32))
+    report = simcheck(body, [patch], settings=DrapeSettings(frames=55), device="cpu", progress=False).report
+    checks = {c.name: c for c in report.garments[0].checks}
+    assert checks["rest_penetration_depth"].value == 0.0 and checks["rest_penetration_depth"].passed

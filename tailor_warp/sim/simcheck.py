@@ -88,7 +88,10 @@ def simcheck(
         named_pose(body.skeleton, pose)  # an unknown pose is bad input before anything heavy
     device = resolve_device(device)
     body_v, body_f = checked_mesh(body.vertices, body.faces, "body")
-    body_bvh = body_mesh(body_v, body_f, device=device)
+    # the checks' inside/outside comes from the winding number: the pseudo-normal sign the fit uses
+    # is exact only on a surface without self-intersections, and Anny's is not one everywhere (a
+    # point 9.5 cm outside, under the average body's arm, read 9.5 cm inside)
+    body_bvh = body_mesh(body_v, body_f, device=device, sign="winding")
 
     def body_sdf(points: np.ndarray) -> np.ndarray:
         return signed_distance(points, body_bvh)
@@ -126,7 +129,7 @@ def simcheck(
     # with a pose sequence the checks measure against the final pose, where the cloth came to rest
     final_body_v = body_frames(1.0) if body_frames is not None else body_v
     if body_frames is not None:
-        body_bvh = body_mesh(final_body_v, body_f, device=device)
+        body_bvh = body_mesh(final_body_v, body_f, device=device, sign="winding")
     for k, cloth in enumerate(cloths):
         checks, metrics, strain = drape_checks(
             run.positions[k], cloth.faces, cloth.rest_corners(), run.max_speed[k], run.kinetic_energy[k], run.masses[k],
