@@ -24,8 +24,6 @@ from tailor_warp.errors import InvalidParameterError
 
 SPAN_PREFIX = "tailor:"
 DEVICE_WORK = ("kernel", "gpu_memcpy", "gpu_memset")  # Kineto's activity types of work the device does
-
-
 TOP_KERNELS = 3  # the device activities a span's row names, longest first
 
 

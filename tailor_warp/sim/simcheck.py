@@ -90,7 +90,7 @@ def simcheck(
     body_v, body_f = checked_mesh(body.vertices, body.faces, "body")
     # the checks' inside/outside comes from the winding number: the pseudo-normal sign the fit uses
     # is exact only on a surface without self-intersections, and Anny's is not one everywhere (a
-    # point 9.5 cm outside, under the average body's arm, read 9.5 cm inside)
+    # point well outside, under the arm, can read as inside; tests/test_sim_avatar.py has one)
     body_bvh = body_mesh(body_v, body_f, device=device, sign="winding")
 
     def body_sdf(points: np.ndarray) -> np.ndarray:
