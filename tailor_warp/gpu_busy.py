@@ -89,12 +89,21 @@ def trace_of(events: Iterable) -> Trace:
     for event in events:
         start, end = event.start_ns() * 1e-9, (event.start_ns() + event.duration_ns()) * 1e-9
         kind = event.device_type().name
-        if kind == "CUDA" and event.activity_type() in DEVICE_WORK:
+        if kind == "CUDA" and _is_device_work(event):
             device.append((start, end))
             names.append(event.name())
         elif kind == "CPU" and event.name().startswith(SPAN_PREFIX):
             spans.setdefault(event.name()[len(SPAN_PREFIX):], []).append((start, end))
     return Trace(np.array(device, dtype=np.float64).reshape(-1, 2), names, spans)
+
+
+def _is_device_work(event) -> bool:
+    """Whether a CUDA event is a kernel, memcpy or memset. A torch without ``activity_type`` on its
+    events (2.11 has none) tells only the profiler's user annotations apart; they are the CUDA
+    events that are not work."""
+    if hasattr(event, "activity_type"):
+        return event.activity_type() in DEVICE_WORK
+    return not event.is_user_annotation()
 
 
 @contextlib.contextmanager

@@ -44,8 +44,9 @@ def test_busy_time_is_clipped_to_the_span_asked_for():
     assert rows["idle"]["gpu_busy_seconds"] == 0.0 and rows["idle"]["top_kernels"] == {}
 
 
-class _Event:
-    """A Kineto event as ``trace_of`` reads it."""
+class _OlderEvent:
+    """A Kineto event as ``trace_of`` reads it from a torch without ``activity_type`` (2.11), which
+    tells only user annotations apart."""
 
     def __init__(self, name, device, activity, start_s, end_s):
         self._name, self._device, self._activity = name, device, activity
@@ -57,8 +58,8 @@ class _Event:
     def device_type(self):
         return type("DeviceType", (), {"name": self._device})
 
-    def activity_type(self):
-        return self._activity
+    def is_user_annotation(self):
+        return self._activity in ("user_annotation", "gpu_user_annotation")
 
     def start_ns(self):
         return self._start
@@ -67,14 +68,22 @@ class _Event:
         return self._duration
 
 
-def test_the_profilers_gpu_copy_of_a_span_is_neither_work_nor_a_span():
+class _Event(_OlderEvent):
+    """A Kineto event of a torch that names each event's activity."""
+
+    def activity_type(self):
+        return self._activity
+
+
+@pytest.mark.parametrize("event", [_Event, _OlderEvent])
+def test_the_profilers_gpu_copy_of_a_span_is_neither_work_nor_a_span(event):
     events = [
-        _Event("tailor:fit", "CPU", "user_annotation", 1.0, 3.0),
-        _Event("tailor:fit", "CUDA", "gpu_user_annotation", 1.2, 2.9),  # from its first kernel to its last
-        _Event("cudaLaunchKernel", "CPU", "cuda_runtime", 1.1, 1.1001),
-        _Event("step_kernel", "CUDA", "kernel", 1.2, 1.3),
-        _Event("Memcpy DtoH (Device -> Pinned)", "CUDA", "gpu_memcpy", 2.8, 2.9),
-        _Event("aten::add", "CPU", "cpu_op", 1.5, 1.6),
+        event("tailor:fit", "CPU", "user_annotation", 1.0, 3.0),
+        event("tailor:fit", "CUDA", "gpu_user_annotation", 1.2, 2.9),  # from its first kernel to its last
+        event("cudaLaunchKernel", "CPU", "cuda_runtime", 1.1, 1.1001),
+        event("step_kernel", "CUDA", "kernel", 1.2, 1.3),
+        event("Memcpy DtoH (Device -> Pinned)", "CUDA", "gpu_memcpy", 2.8, 2.9),
+        event("aten::add", "CPU", "cpu_op", 1.5, 1.6),
     ]
     trace = trace_of(events)
     assert trace.spans == {"fit": [(1.0, 3.0)]}
