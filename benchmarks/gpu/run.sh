@@ -16,6 +16,9 @@
 #            others are a batch worker's warm avatars) and a fourth under the profiler (the GPU's busy share per
 #            stage); pack.sh --all
 #   fitprofile the outfit's fit under the profiler (bench fit --profile), and the profiler's own CUDA test
+#   anny     Anny's model built there (its cache), so that a later call's first avatar does not pay for it
+#   hostprofile one avatar (it compiles the kernels), then a warm one under Python's profiler (host_profile.py):
+#            the host functions that take the time the GPU is idle; pack.sh --all
 # Each stage writes its output under $OUT.
 export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
@@ -65,6 +68,10 @@ batch)  # after warm: the same generate jobs through the local pool and Ray, one
 inprocess)
   python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/anny.txt
   eval timeout 500 $T bench generate --device cuda --avatars 3 --profile --json 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/generate_in_process.jsonl ;;
+anny)
+  python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/anny.txt ;;
+hostprofile)
+  timeout 500 python3 $PWD/.dev/gpu/host_profile.py $OUT --device cuda 2>&1 | grep -vE '^Module |took [0-9.]+ ms' | tail -240 > $OUT/host_profile.txt; head -3 $OUT/host_profile.txt ;;
 fitprofile)  # the outfit's fit under the profiler, and the profiler's own CUDA test
   timeout 200 python3 $R fit --device cuda --template tshirt,trousers --profile 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/fit_profile.jsonl
   REPO=$PWD; (cd /tmp && timeout 100 python3 -m pytest $REPO/tests/test_gpu_busy.py -q -p no:cacheprovider --rootdir=$REPO) 2>&1 | tail -4 | tee $OUT/tests_gpu_busy.txt ;;
