@@ -2,9 +2,10 @@
 
 The fit moves a garment's vertices, not its pattern: afterwards the template pattern no longer
 sews the fitted shape (a drape resting on it would pull the garment back toward the template).
-Each panel is therefore flattened anew from its fitted triangles with libigl's ARAP
-parametrisation, started from the panel's previous pattern coordinates (so the grain keeps its
-direction and a panel never flips), and rotated back onto them (ARAP leaves rotation free).
+Each panel is therefore flattened anew from its fitted triangles by an ARAP parametrisation
+(:mod:`tailor_warp.arap`, libigl's energy), started from the panel's previous pattern
+coordinates (so the grain keeps its direction and a panel never flips), and rotated back onto
+them (ARAP leaves rotation free).
 
 Sewn edges must have the same length on both sides, or sewing would gather one panel onto the
 other. Both sides of a sewn edge are flattened from the same 3D edge, so each panel's outline is
@@ -17,9 +18,9 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-import igl
 import numpy as np
 
+from tailor_warp.arap import arap_uv
 from tailor_warp.mesh import triangle_strain
 from tailor_warp.sewing import garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.types import Garment
@@ -65,13 +66,6 @@ def _panel_areas(pattern_uv: np.ndarray, uv_faces: np.ndarray, panel_of_face: np
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
     return np.bincount(panel_of_face, weights=area, minlength=n_panels)
-
-
-def _arap(points3d: np.ndarray, faces: np.ndarray, fixed: np.ndarray, fixed_uv: np.ndarray, start: np.ndarray) -> np.ndarray:
-    data = igl.ARAPData()
-    data.max_iter = ARAP_ITERATIONS
-    igl.arap_precomputation(points3d, faces, 2, fixed.astype(np.int32), data)
-    return igl.arap_solve(np.ascontiguousarray(fixed_uv, dtype=np.float64), data, np.ascontiguousarray(start, dtype=np.float64))
 
 
 def _rotated_onto(moving: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -126,7 +120,7 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
         faces = local.reshape(-1, 3).astype(np.int64)
         pts = np.ascontiguousarray(points[used])
         anchor = np.array([0])
-        free = _rotated_onto(_arap(pts, faces, anchor, old[used][anchor], old[used]), old[used])
+        free = _rotated_onto(arap_uv(pts, faces, anchor, old[used][anchor], old[used], ARAP_ITERATIONS), old[used])
         position = {int(u): k for k, u in enumerate(used)}
         fixed, fixed_uv = [], []
         for loop in outlines[p]:
@@ -138,7 +132,7 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
             fixed += ring
             fixed_uv.append(_redrawn_outline(free[ring], target, sewn))
         fixed_idx = np.array(fixed, dtype=np.int64)
-        new[used] = _arap(pts, faces, fixed_idx, np.concatenate(fixed_uv), free)
+        new[used] = arap_uv(pts, faces, fixed_idx, np.concatenate(fixed_uv), free, ARAP_ITERATIONS)
     strain = pattern_strain(garment.vertices, garment.faces, garment.uv_faces, new)
     reference = old if template is None else np.asarray(template, dtype=np.float64)
     before = _panel_areas(reference, garment.uv_faces, garment.panel_of_face, len(garment.panels))
