@@ -59,6 +59,17 @@ def _scale_velocities(qd: wp.array(dtype=wp.vec3), factor: float):
 
 
 @wp.kernel
+def _gravity_of_frame(table: wp.array(dtype=wp.vec3), frame: wp.array(dtype=wp.int32), gravity: wp.array(dtype=wp.vec3)):
+    i = wp.tid()
+    gravity[i] = table[wp.min(frame[0], table.shape[0] - 1)]
+
+
+@wp.kernel
+def _next_frame(frame: wp.array(dtype=wp.int32)):
+    frame[0] = frame[0] + 1
+
+
+@wp.kernel
 def _add_to_groups(q: wp.array(dtype=wp.vec3), group: wp.array(dtype=wp.int32), sums: wp.array(dtype=wp.vec3)):
     i = wp.tid()
     g = group[i]
@@ -138,10 +149,11 @@ class DrapeSettings:
     # stop when a particle moves faster than this [m/s]: falling 2 s reaches 20 m/s, nothing in a
     # drape on a standing body should come near it
     explosion_speed: float = 30.0
-    # CUDA: after the gravity ramp, record one frame's substeps as a CUDA graph and replay it.
+    # CUDA: after the first frame, record one frame's substeps as a CUDA graph and replay it.
     # Eager launching costs ~14 ms of Python per Style3D substep whatever the garment's size (on
     # an H100 a 10k-particle drape ran 34 ms a frame, half as fast as real time), and a frame's
-    # work is the same every frame once gravity is constant. Not used with a moving body
+    # work is the same every frame; the gravity ramp is a kernel in the graph that writes the
+    # frame's gravity from a table on the device. Not used with a moving body
     # (``arms_down``: host-side refits), with an odd substep count (the graph would end on the
     # other state buffer) or when self-contact detection is not on the same substeps every frame.
     cuda_graph: bool = True
@@ -427,7 +439,7 @@ def _seam_closer(sewing: Sewing, dt: float, device: str) -> Callable[[wp.array, 
 
 
 def _can_replay_frames(settings: DrapeSettings, device: str, static_body: bool) -> bool:
-    """Whether every frame after the gravity ramp launches the same work (see ``cuda_graph``)."""
+    """Whether every frame launches the same work, so that one captured frame replays them all (see ``cuda_graph``)."""
     same_detections = not settings.self_contact or settings.substeps % settings.self_contact_interval == 0
     return (settings.cuda_graph and static_body and settings.substeps % 2 == 0 and same_detections
             and wp.get_device(device).is_cuda and wp.is_mempool_enabled(device))
@@ -510,19 +522,32 @@ def drape(
 
     graph, use_graph = None, sewing is None and _can_replay_frames(settings, device, body_frames is None)
     ramp_end = sew_frames + settings.gravity_ramp_frames  # the first frame at full gravity
+    # each frame's gravity up to the ramp's end (full gravity after it), as set_gravity stores it
+    ramp = np.array([gravity * float(np.clip((frame - sew_frames + 1) / (settings.gravity_ramp_frames + 1), 0.0, 1.0))
+                     for frame in range(ramp_end + 1)], dtype=np.float32)
+    if use_graph:
+        # the replayed frame sets its own gravity: both solvers read model.gravity in their step
+        # kernels and keep nothing derived from it, so writing it in place needs no notification
+        ramp_table = wp.array(ramp, dtype=wp.vec3, device=device)
+        graph_frame = wp.array([1], dtype=wp.int32, device=device)  # the frame the next replay simulates
+
+        def replayed_frame(frame: int) -> None:
+            wp.launch(_gravity_of_frame, model.gravity.shape[0], inputs=[ramp_table, graph_frame, model.gravity], device=device)
+            simulate_frame(frame)
+            wp.launch(_next_frame, 1, inputs=[graph_frame], device=device)
+
     with progress_bar("drape frames", settings.frames, enabled=progress) as advance:
         for frame in range(settings.frames):
-            if frame <= ramp_end:
-                model.set_gravity(gravity * float(np.clip((frame - sew_frames + 1) / (settings.gravity_ramp_frames + 1), 0.0, 1.0)))
-                solver.notify_model_changed(newton.ModelFlags.MODEL_PROPERTIES)
-                simulate_frame(frame)
-            elif use_graph:
+            if use_graph and frame > 0:  # the first frame runs eagerly: the solver sets itself up in it
                 if graph is None:
                     with wp.ScopedCapture(device=device) as capture:  # records the frame, runs nothing
-                        simulate_frame(frame)
+                        replayed_frame(frame)
                     graph = capture.graph
                 wp.capture_launch(graph)
             else:
+                if frame <= ramp_end:
+                    model.set_gravity(ramp[frame])
+                    solver.notify_model_changed(newton.ModelFlags.MODEL_PROPERTIES)
                 simulate_frame(frame)
             q = state0.particle_q.numpy()
             qd = state0.particle_qd.numpy().astype(np.float64)
