@@ -20,7 +20,7 @@
 #   hostprofile one avatar (it compiles the kernels), then a warm one under Python's profiler (host_profile.py):
 #            the host functions that take the time the GPU is idle; pack.sh --all
 # Each stage writes its output under $OUT.
-export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=1
+export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=${IGL_NUM_THREADS:-1}  # libigl on one thread unless the caller says otherwise
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
 # the tailor command; -P and batch's cd /tmp: the checkout's tailor_warp/ folder (no templates/ in it)
 # must not shadow the installed package, neither here nor in Ray's workers, which put the driver's cwd on sys.path
