@@ -10,9 +10,9 @@ pinned points held.
 In the plane the best rotation of a triangle has a closed form: with ``a = sum w (d . e)`` and
 ``b = sum w (d x e)`` over its edges (``d`` the flat edge, ``e`` the layout's), it turns by
 ``atan2(b, a)``. Both sums and the right-hand side are linear in the layout, so an iteration is
-four sparse products, a normalisation and a solve with the Laplacian factored once; that is why
-this exists beside libigl, whose iteration costs 3-4 times as much (``tests/test_arap.py`` holds
-the two to the same result).
+eight sparse matrix-vector products, a normalisation and a solve with the Laplacian factored once;
+that is why this exists beside libigl, whose solve costs about 3 times as much on a garment's panels
+(``tests/test_arap.py`` holds the two to the same result).
 """
 
 from __future__ import annotations
@@ -69,8 +69,8 @@ def arap_uv(points: np.ndarray, faces: np.ndarray, fixed: np.ndarray, fixed_uv: 
         cos = ax_t @ uv[:, 0] + ay_t @ uv[:, 1]
         sin = ax_t @ uv[:, 1] - ay_t @ uv[:, 0]
         norm = np.hypot(cos, sin)
-        norm[norm == 0.0] = 1.0  # a collapsed triangle: any rotation fits it, the sums are zero
-        cos, sin = cos / norm, sin / norm
+        collapsed = norm == 0.0  # both sums zero: every rotation fits as well; take none
+        cos, sin = np.where(collapsed, 1.0, cos / np.where(collapsed, 1.0, norm)), sin / np.where(collapsed, 1.0, norm)
         rhs = np.column_stack([ax_free @ cos - ay_free @ sin, ay_free @ cos + ax_free @ sin]) + held
         factor.solve(np.ascontiguousarray(rhs), solved)
         uv[free] = solved

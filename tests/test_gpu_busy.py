@@ -92,6 +92,14 @@ def test_the_profilers_gpu_copy_of_a_span_is_neither_work_nor_a_span(event):
     assert row["seconds"] == pytest.approx(2.0) and row["gpu_busy_seconds"] == pytest.approx(0.2)
 
 
+def test_where_torch_names_the_activity_only_kernels_copies_and_memsets_are_work():
+    """A CUDA event that is neither work nor an annotation (a synchronisation) is not counted."""
+    trace = trace_of([_Event("tailor:fit", "CPU", "user_annotation", 0.0, 1.0),
+                      _Event("cudaStreamSynchronize", "CUDA", "cuda_sync", 0.2, 0.9),
+                      _Event("step_kernel", "CUDA", "kernel", 0.1, 0.2)])
+    assert trace.names == ["step_kernel"] and trace.span_rows()["fit"]["gpu_busy_seconds"] == pytest.approx(0.1)
+
+
 def test_a_trace_needs_a_cuda_device_and_torch_built_for_it():
     with pytest.raises(InvalidParameterError, match="measures a CUDA device: got 'cpu'"):
         check_traceable("cpu")

@@ -9,7 +9,7 @@ kernel compilation is not counted. The drape runs all ``--frames`` (it does not 
 and reports the frame it settled at. Keys: particles, frames, seconds, ms_per_frame, device, body,
 solver, settled_frame, plus cpu_seconds (this process's user + system time over the drape) and the
 1-minute load average, since the CPU may be shared and wall time alone then says little. On
-CUDA frames after the gravity ramp replay a CUDA graph (``DrapeSettings.cuda_graph``);
+CUDA every frame after the first replays a CUDA graph (``DrapeSettings.cuda_graph``);
 ``--compare-eager`` adds eager_seconds and speedup_over_eager, the same drape with every substep
 launched from Python, run in the same process.
 
