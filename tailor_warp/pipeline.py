@@ -12,7 +12,9 @@ beside the first, and simcheck's drape beside the texture, the hair, the layers 
 in each process: idle OpenMP threads spin, and on a machine with a core a process they would
 take the other process's core. A helper writes its stage entry into the cache like the
 pipeline itself, so the results are the ones a single process computes. On CUDA there are no
-helpers; the garments' fits iterate together instead (``GenerateSettings.fit_together``).
+helpers; the garments' fits iterate together instead (``GenerateSettings.fit_together``). The
+texture stage's garments and the previews' views are drawn in threads, on the cores the helpers
+leave this process.
 
 The output folder is written whole into a temporary folder beside it and renamed into place, so a
 failed run leaves the previous avatar (if any) untouched and never a half-written one.
@@ -165,11 +167,12 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
         return sim
 
     with helpers.one_torch_thread():
-        textures = stage("texture", lambda: _texture(cache_dir, spec, body, fitted, settled_key or fit_keys, settings, hits))
+        textures = stage("texture", lambda: _texture(cache_dir, spec, body, fitted, settled_key or fit_keys, settings, hits,
+                                                     helpers.free_cores()))
         hair = stage("hair", lambda: _hair(cache_dir, spec, body_inputs, body, fitted, settled_key or fit_keys, fit_settings.device,
                                            settings, hits))
         summary, sim = _write_avatar(out_dir, spec, body, fitted, [r for _, r in fits], layering, simulated, settings, seconds,
-                                     hits, warnings, settle_report, hair, textures)
+                                     hits, warnings, settle_report, hair, textures, helpers.free_cores())
     for name in ("usd", "previews"):
         log.info("%-9s %6.1f s", name, seconds[name])
     log.info("%s: %s -> %s", "READY" if summary["ready"] else "NOT READY", spec.prompt or "(spec)", out_dir / "avatar.usda")
@@ -267,6 +270,10 @@ class _Helpers:
             yield
         finally:
             torch.set_num_threads(threads)
+
+    def free_cores(self) -> int:
+        """The cores this process may keep busy beside the helpers, which take one each."""
+        return max(1, (os.cpu_count() or 1) - self.workers)
 
     def start(self) -> None:
         if self.workers:
@@ -414,9 +421,9 @@ def _hair(cache_dir: Path, spec: AvatarSpec, body_inputs: dict, body, garments, 
 
 def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, layering: list[dict], simulated: Callable[[], Any],
                   settings: GenerateSettings, seconds: dict[str, float], hits: dict[str, bool], warnings: list[str],
-                  settle_report: dict | None = None, hair=None, textures=None) -> tuple[dict[str, Any], Any]:
+                  settle_report: dict | None = None, hair=None, textures=None, threads: int = 1) -> tuple[dict[str, Any], Any]:
     """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``; the
-    summary and simcheck's result.
+    summary and simcheck's result. The previews render in ``threads`` threads.
 
     ``simulated()`` returns simcheck's result; it is asked for only after every layer and preview
     that does not need it (``seconds["usd"]`` leaves out the wait)."""
@@ -451,7 +458,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
             albedos = [t.albedo for t in textures] if textures else None
             with span("previews"):
                 render_previews(avatar_meshes(body, garments, colors, albedos), scratch / "previews", device=settings.device,
-                                strands=preview_strands(hair) if hair is not None else None)
+                                strands=preview_strands(hair) if hair is not None else None, threads=threads)
         seconds["previews"] = round(time.perf_counter() - started, 3)
         sim = simulated()
         started = time.perf_counter()
@@ -489,8 +496,9 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
 
 
 def _texture(cache_dir: Path, spec: AvatarSpec, body, garments, garment_inputs, settings: GenerateSettings,
-             hits: dict[str, bool]):
-    """Every garment's maps and fabric as its spec asks (``tailor_warp.texture``), cached."""
+             hits: dict[str, bool], threads: int):
+    """Every garment's maps and fabric as its spec asks (``tailor_warp.texture``), cached; ``threads``
+    garments at once (the maps do not depend on it)."""
     from tailor_warp.cache import source_digest
 
     key = {"garments": spec.garments, "seed": spec.seed, "inputs": garment_inputs, "backend": settings.texture_backend,
@@ -500,7 +508,7 @@ def _texture(cache_dir: Path, spec: AvatarSpec, body, garments, garment_inputs, 
         from tailor_warp.texture.stage import texture_garments
 
         return texture_garments(spec.garments, garments, spec.seed, settings.texture_backend, settings.texture_model, body,
-                                device=settings.device)
+                                device=settings.device, threads=threads)
 
     return _cached(cache_dir, "texture", key, run, settings, hits)
 

@@ -17,6 +17,8 @@ with +X on the image's right, so "back" is its mirror image. Texture coordinates
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -221,13 +223,18 @@ def render_previews(
     height: int = 768,
     device: str | None = None,
     strands: list | None = None,
+    threads: int | None = None,
 ) -> list[Path]:
     """Write ``preview_<view>.png`` for each view and ``preview_sheet.png`` (all side by side).
 
-    Returns the written paths, the contact sheet last. Every file is written atomically.
+    Returns the written paths, the contact sheet last. Every file is written atomically. The views
+    are rendered in ``threads`` threads at once (default: one per view, up to the CPU count): ray
+    casts and shading are whole-array Warp and numpy work, which releases the GIL.
     """
     out_dir = ensure_writable_dir(Path(out_dir))
-    images = [render_view(meshes, view, width, height, device, strands=strands) for view in views]
+    threads = min(len(views), os.cpu_count() or 1) if threads is None else threads
+    with ThreadPoolExecutor(max(threads, 1)) as pool:
+        images = list(pool.map(lambda view: render_view(meshes, view, width, height, device, strands=strands), views))
     paths = [write_png(out_dir / f"preview_{view}.png", image) for view, image in zip(views, images)]
     paths.append(write_png(out_dir / "preview_sheet.png", contact_sheet(images)))
     return paths

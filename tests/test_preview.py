@@ -192,9 +192,9 @@ def test_texture_is_looked_up_at_the_interpolated_uv():
 
 def test_render_previews_writes_readable_pngs(tmp_path):
     meshes = [_sphere(0.3, (0.0, 1.5, 0.0)), PreviewMesh(*_box_arrays(), (0.2, 0.4, 0.8))]
-    paths = render_previews(meshes, tmp_path / "previews", width=48, height=64, device="cpu")
+    paths = render_previews(meshes, tmp_path / "previews", width=48, height=64, device="cpu", threads=3)
     assert [p.name for p in paths] == ["preview_front.png", "preview_side.png", "preview_back.png", "preview_sheet.png"]
-    front = render_view(meshes, "front", 48, 64, device="cpu")
+    alone = {view: render_view(meshes, view, 48, 64, device="cpu") for view in ("front", "side", "back")}  # one at a time
     for path in paths:
         source = oiio.ImageInput.open(str(path))
         assert source is not None, oiio.geterror()
@@ -202,8 +202,9 @@ def test_render_previews_writes_readable_pngs(tmp_path):
         pixels = source.read_image(format=oiio.UINT8)
         source.close()
         assert spec.nchannels == 3 and spec.format == oiio.UINT8
-        if path.name == "preview_front.png":
-            assert np.array_equal(pixels, front)
+        view = path.stem.removeprefix("preview_")
+        if view in alone:  # rendered in threads, each view is the one rendered alone
+            assert np.array_equal(pixels, alone[view]), view
         if path.name == "preview_sheet.png":
             assert (spec.width, spec.height) == (3 * 48 + 4 * 8, 64 + 2 * 8)
         else:

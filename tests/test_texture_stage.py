@@ -21,7 +21,7 @@ from scipy.spatial import cKDTree
 from tailor_warp.texture import bake, equator_cameras, render_views, texel_map
 from tailor_warp.texture.procedural import FabricDesign
 from tailor_warp.texture.refine import refine
-from tailor_warp.texture.stage import texture_garment, texture_size
+from tailor_warp.texture.stage import texture_garment, texture_garments, texture_size
 
 
 @pytest.fixture(scope="module")
@@ -291,3 +291,15 @@ def test_a_chest_decal_lands_on_the_front_through_the_projection(outfit):
     inside = front & (np.abs(points[:, 0]) < 0.07) & (np.abs(points[:, 1] - centre) < 0.07)
     outside = (np.abs(points[:, 0]) > 0.09) | (np.abs(points[:, 1] - centre) > 0.09) | ~front
     assert red[inside].mean() > 0.98 and white[outside].mean() > 0.98
+
+
+def test_garments_textured_in_threads_get_the_maps_they_get_one_at_a_time(outfit):
+    _, garment = outfit
+    designs = [FabricDesign("denim", seed=1), FabricDesign("camouflage", seed=2), FabricDesign("stripes", direction="along")]
+    garments = [garment] * len(designs)
+    together = texture_garments([None] * 3, garments, designs=designs, device="cpu", size=256, threads=3)
+    for design, texture in zip(designs, together):
+        alone = texture_garments([None], [garment], designs=[design], device="cpu", size=256, threads=1)[0]
+        assert texture.figures["pattern"] == design.kind
+        for name in ("albedo", "normal", "roughness"):
+            np.testing.assert_array_equal(getattr(texture, name), getattr(alone, name), err_msg=f"{design.kind} {name}")

@@ -11,6 +11,8 @@ material), which simcheck then drapes.
 from __future__ import annotations
 
 import dataclasses
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -137,8 +139,12 @@ def texture_fabrics(specs: list, seed: int = 0) -> list[str]:
 
 def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backend: str = "procedural",
                      model_dir: str | None = None, body=None, designs: list[FabricDesign] | None = None,
-                     device: str | None = None, size: int | None = None, diffusion=None) -> list[TexturedGarment]:
+                     device: str | None = None, size: int | None = None, diffusion=None,
+                     threads: int | None = None) -> list[TexturedGarment]:
     """Texture every garment as its spec asks (``designs`` override the specs' own), in order.
+
+    The procedural backend textures the garments in ``threads`` threads at once (default: one per
+    garment, up to the CPU count): its maps are whole-array numpy and Warp work, which releases the GIL.
 
     ``size`` is the texture side (default: at least :data:`MIN_TEXELS_PER_CM` on each garment).
 
@@ -160,8 +166,9 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
                                     "depth ControlNet folder")
     pipeline = _diffusion_pipeline(model_dir, device) if backend == "diffusers" else None
     designs = designs or spec_designs(specs, seed)
-    out = []
-    for index, (spec, garment, design) in enumerate(zip(specs, garments, designs)):
+
+    def textured(index: int) -> TexturedGarment:
+        spec, garment, design = specs[index], garments[index], designs[index]
         started = time.perf_counter()
         texture = texture_garment(garment, design, size, device)
         albedo, coverage, views = texture.fabric.albedo, 1.0, 0
@@ -178,9 +185,14 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
             "mirror_error": round(mirror_error(albedo, texture.surface, garment.mirror), 4) if design.symmetric else None,
             "seconds": round(time.perf_counter() - started, 3),
         }
-        out.append(TexturedGarment(garment.name, design.material, _bytes(albedo), _bytes(texture.fabric.normal),
-                                   _bytes(texture.fabric.roughness), figures))
-    return out
+        return TexturedGarment(garment.name, design.material, _bytes(albedo), _bytes(texture.fabric.normal),
+                               _bytes(texture.fabric.roughness), figures)
+
+    threads = min(len(garments), os.cpu_count() or 1) if threads is None else threads
+    if pipeline is not None or threads < 2:  # the diffusion model paints one garment at a time
+        return [textured(index) for index in range(len(garments))]
+    with ThreadPoolExecutor(threads) as pool:
+        return list(pool.map(textured, range(len(garments))))
 
 
 def write_textures(textures_dir: Path | str, stem: str, maps: dict[str, np.ndarray], file_format: str = "png",
