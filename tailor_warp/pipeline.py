@@ -32,7 +32,7 @@ import shutil
 import time
 import uuid
 from collections.abc import Callable, Iterator
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from functools import cache, partial
 from multiprocessing import get_context
 from pathlib import Path
@@ -423,7 +423,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
                   settings: GenerateSettings, seconds: dict[str, float], hits: dict[str, bool], warnings: list[str],
                   settle_report: dict | None = None, hair=None, textures=None, threads: int = 1) -> tuple[dict[str, Any], Any]:
     """Every file of the avatar, written into a scratch folder that then replaces ``out_dir``; the
-    summary and simcheck's result. The previews render in ``threads`` threads.
+    summary and simcheck's result. The texture files and the previews are written in ``threads`` threads.
 
     ``simulated()`` returns simcheck's result; it is asked for only after every layer and preview
     that does not need it (``seconds["usd"]`` leaves out the wait)."""
@@ -440,7 +440,7 @@ def _write_avatar(out_dir: Path, spec: AvatarSpec, body, garments, fit_reports, 
         with span("usd"):
             avatar = write_avatar(scratch / "avatar.usda", body, settings.layer_format)
             author_asset_info(avatar, out_dir.name, spec.prompt, spec.to_dict())
-            _write_textures(scratch, garments, textures)
+            _write_textures(scratch, garments, textures, threads)
             for garment_spec, garment in zip(spec.garments, garments):
                 color = garment_spec.colors_rgb[0] if garment_spec.colors_rgb else None
                 write_garment_layer(avatar, garment, **({"color": color} if color else {}), fabric=fabric_named(garment.fabric))
@@ -513,15 +513,17 @@ def _texture(cache_dir: Path, spec: AvatarSpec, body, garments, garment_inputs, 
     return _cached(cache_dir, "texture", key, run, settings, hits)
 
 
-def _write_textures(folder: Path, garments, textures) -> None:
-    """The texture stage's maps under ``garments/textures/``, where the garment layers look for them."""
+def _write_textures(folder: Path, garments, textures, threads: int) -> None:
+    """The texture stage's maps under ``garments/textures/``, where the garment layers look for them;
+    ``threads`` garments at once (OpenImageIO encodes without the GIL)."""
     if not textures:
         return
     from tailor_warp.texture.stage import write_textures
     from tailor_warp.usd.garment import GARMENT_DIR, garment_id
 
-    for garment, texture in zip(garments, textures):
-        write_textures(folder / GARMENT_DIR / "textures", garment_id(garment.name), texture.maps())
+    with ThreadPoolExecutor(max(1, min(threads, len(textures)))) as pool:
+        list(pool.map(lambda pair: write_textures(folder / GARMENT_DIR / "textures", garment_id(pair[0].name), pair[1].maps()),
+                      zip(garments, textures)))
 
 
 def _replace_folder(new: Path, target: Path) -> None:
