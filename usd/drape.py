@@ -45,20 +45,24 @@ def kept_frames(frames: np.ndarray, tolerance: float = DRAPE_TOLERANCE_M) -> np.
     count = len(frames)
     kept, start = [0], 0
     while start < count - 1:
+        # every later frame's offset from the span's start, and its squared length, once per span
+        offsets = frames[start + 1 :] - frames[start]
+        lengths = np.einsum("kvc,kvc->kv", offsets, offsets)
         end = start + 1
-        while end + 1 < count and _span_error(frames, start, end + 1) <= tolerance:
+        while end + 1 < count and _squared_span_error(offsets, lengths, end + 1 - start) <= tolerance * tolerance:
             end += 1
         kept.append(end)
         start = end
     return np.asarray(kept)
 
 
-def _span_error(frames: np.ndarray, start: int, end: int) -> float:
-    """Largest vertex distance between the frames strictly inside (start, end) and their linear interpolation."""
-    inside = np.arange(start + 1, end)
-    weights = ((inside - start) / (end - start))[:, None, None]
-    between = frames[start] + weights * (frames[end] - frames[start])
-    return float(np.linalg.norm(frames[inside] - between, axis=2).max())
+def _squared_span_error(offsets: np.ndarray, lengths: np.ndarray, span: int) -> float:
+    """Largest squared vertex distance between the frames strictly inside a span of ``span`` frames and
+    their linear interpolation, from the frames' ``offsets`` from the span's start and their squared
+    ``lengths``: |a - w b|^2 = |a|^2 - 2 w a.b + w^2 |b|^2 needs one dot product per vertex and frame."""
+    weights = (np.arange(1, span) / span)[:, None]
+    dots = np.einsum("kvc,vc->kv", offsets[: span - 1], offsets[span - 1])
+    return float((lengths[: span - 1] - 2.0 * weights * dots + weights * weights * lengths[span - 1]).max())
 
 
 def drape_stage(positions: dict[str, np.ndarray], vertex_strain: dict[str, np.ndarray], fps: float) -> Usd.Stage:
