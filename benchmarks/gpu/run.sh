@@ -25,6 +25,9 @@ R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
 # the tailor command; -P and batch's cd /tmp: the checkout's tailor_warp/ folder (no templates/ in it)
 # must not shadow the installed package, neither here nor in Ray's workers, which put the driver's cwd on sys.path
 T="python3 -P -c 'import sys; from tailor_warp.cli import main; sys.exit(main())'"
+anny_model() {  # Anny's model built on the machine (it caches it), timed
+  python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/anny.txt
+}
 for stage in "$@"; do case $stage in
 install)
   cd .dev && mkdir -p wheels site
@@ -66,10 +69,10 @@ batch)  # after warm: the same generate jobs through the local pool and Ray, one
   (cd /tmp && eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers 1 --avatars ${AVATARS:-2} --gpus-per-job 1 --json) 2>&1 \
     | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/batch.jsonl ;;
 inprocess)
-  python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/anny.txt
+  anny_model
   eval timeout 500 $T bench generate --device cuda --avatars 3 --profile --json 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/generate_in_process.jsonl ;;
 anny)
-  python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/anny.txt ;;
+  anny_model ;;
 hostprofile)
   timeout 500 python3 $PWD/.dev/gpu/host_profile.py $OUT --device cuda 2>&1 | grep -vE '^Module |took [0-9.]+ ms' | tail -240 > $OUT/host_profile.txt; head -3 $OUT/host_profile.txt ;;
 fitprofile)  # the outfit's fit under the profiler, and the profiler's own CUDA test
