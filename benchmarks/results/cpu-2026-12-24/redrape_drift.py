@@ -2,7 +2,7 @@
 garments with one setting changed at a time, and one 4 s re-drape.
 
 Run from the checkout root after `tailor generate -o out/demo` (its settle entry is the newest in the
-stage cache):  .venv/bin/python benchmarks/results/cpu-2026-12-24/redrape_drift.py base,mu2,kd,ke,noself,weightless,long
+stage cache):  .venv/bin/python benchmarks/results/cpu-2026-12-24/redrape_drift.py base,mu2,kd,ke,noself,weightless,gap1,gap10,long
 Each variant drapes the t-shirt and the trousers together as simcheck does (55 frames: the ramp, 30 at
 full gravity, the static run and its verification) and prints the mean vertex displacement from the
 first frame, and the mean vertical one; `long` runs 240 frames and prints the displacement and the mean
@@ -38,6 +38,8 @@ VARIANTS = {  # name: (drape settings, fabric changes)
     "ke": (dataclasses.replace(DEFAULT_SETTINGS, contact_ke=1e5), {}),  # body contact stiffness x10
     "noself": (dataclasses.replace(DEFAULT_SETTINGS, self_contact=False), {}),
     "weightless": (DEFAULT_SETTINGS, {"density": 1e-6}),  # gravity has nothing to pull
+    "gap1": (dataclasses.replace(DEFAULT_SETTINGS, contact_gap=0.001), {}),  # body contact reach 5 -> 1 mm beyond the radius
+    "gap10": (dataclasses.replace(DEFAULT_SETTINGS, contact_gap=0.01), {}),  # 5 -> 10 mm
     "long": (dataclasses.replace(DEFAULT_SETTINGS, frames=240, stop_when_settled=False), {}),
 }
 for name in sys.argv[1].split(","):
