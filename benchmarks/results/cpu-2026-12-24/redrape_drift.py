@@ -2,11 +2,12 @@
 garments with one setting changed at a time, and one 4 s re-drape.
 
 Run from the checkout root after `tailor generate -o out/demo` (its settle entry is the newest in the
-stage cache):  .venv/bin/python benchmarks/results/cpu-2026-12-24/redrape_drift.py base,mu2,kd,ke,noself,weightless,gap1,gap10,long
+stage cache):  .venv/bin/python benchmarks/results/cpu-2026-12-24/redrape_drift.py base,mu2,kd,ke,noself,weightless,gap1,gap10,long,regions
 Each variant drapes the t-shirt and the trousers together as simcheck does (55 frames: the ramp, 30 at
 full gravity, the static run and its verification) and prints the mean vertex displacement from the
 first frame, and the mean vertical one; `long` runs 240 frames and prints the displacement and the mean
-step per frame along the way.
+step per frame along the way; `regions` runs 150 frames and prints how far each labelled edge and each
+quarter of the garment's height went down.
 """
 
 import dataclasses
@@ -31,6 +32,7 @@ with open(entry, "rb") as f:
 spec = parse_prompt(DEFAULT_PROMPT).spec
 garments = [dataclasses.replace(g, fabric=fabric) for g, fabric in zip(garments, texture_fabrics(spec.garments, 0))]
 body = build_body(spec.body)
+cloth_garment = {g.name: g for g in garments}
 VARIANTS = {  # name: (drape settings, fabric changes)
     "base": (DEFAULT_SETTINGS, {}),
     "mu2": (DEFAULT_SETTINGS, {"friction": 0.9}),  # cotton on skin 0.45, doubled
@@ -41,6 +43,7 @@ VARIANTS = {  # name: (drape settings, fabric changes)
     "gap1": (dataclasses.replace(DEFAULT_SETTINGS, contact_gap=0.001), {}),  # body contact reach 5 -> 1 mm beyond the radius
     "gap10": (dataclasses.replace(DEFAULT_SETTINGS, contact_gap=0.01), {}),  # 5 -> 10 mm
     "long": (dataclasses.replace(DEFAULT_SETTINGS, frames=240, stop_when_settled=False), {}),
+    "regions": (dataclasses.replace(DEFAULT_SETTINGS, frames=150, stop_when_settled=False), {}),
 }
 for name in sys.argv[1].split(","):
     settings, change = VARIANTS[name]
@@ -51,7 +54,18 @@ for name in sys.argv[1].split(","):
     rows = []
     for cloth, p in zip(cloths, run.positions):
         moved = np.linalg.norm(p - p[0], axis=2).mean(axis=1) * 1000.0
-        if name == "long":
+        if name == "regions":  # where it moved: at each labelled edge and in each quarter of its height
+            moved_by = (p[-1] - p[0]) * 1000.0
+            for label, loops in cloth_garment[cloth.name].boundaries.items():
+                at = np.concatenate(loops)
+                rows.append(f"{cloth.name} {label} down {-moved_by[at, 1].mean():.2f} mm")
+            height = p[0][:, 1]
+            for low, high in ((0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.0)):
+                bottom, top = np.quantile(height, [low, high])
+                inside = (height >= bottom) & (height <= top)
+                rows.append(f"{cloth.name} height {low:g}-{high:g} down {-moved_by[inside, 1].mean():.2f} mm, "
+                            f"sideways {np.linalg.norm(moved_by[inside][:, [0, 2]], axis=1).mean():.2f} mm")
+        elif name == "long":
             step = np.linalg.norm(np.diff(p, axis=0), axis=2).mean(axis=1) * 1000.0
             marks = (20, 40, 60, 90, 120, 160, 200, 240)
             rows.append(f"{cloth.name}: moved [mm] " + " ".join(f"{f}:{moved[f]:.2f}" for f in marks)
