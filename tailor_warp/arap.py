@@ -64,13 +64,14 @@ def arap_uv(points: np.ndarray, faces: np.ndarray, fixed: np.ndarray, fixed_uv: 
     ax_t, ay_t, ax_free, ay_free = ax.T.tocsr(), ay.T.tocsr(), ax[free], ay[free]
     uv = np.array(start, dtype=np.float64)
     uv[fixed] = fixed_uv
-    solved = np.zeros((int(free.sum()), 2))
+    solved = np.zeros((len(held), 2))
     for _ in range(iterations):
         cos = ax_t @ uv[:, 0] + ay_t @ uv[:, 1]
         sin = ax_t @ uv[:, 1] - ay_t @ uv[:, 0]
         norm = np.hypot(cos, sin)
         collapsed = norm == 0.0  # both sums zero: every rotation fits as well; take none
-        cos, sin = np.where(collapsed, 1.0, cos / np.where(collapsed, 1.0, norm)), sin / np.where(collapsed, 1.0, norm)
+        norm[collapsed] = 1.0
+        cos, sin = np.where(collapsed, 1.0, cos / norm), sin / norm
         rhs = np.column_stack([ax_free @ cos - ay_free @ sin, ay_free @ cos + ax_free @ sin]) + held
         factor.solve(np.ascontiguousarray(rhs), solved)
         uv[free] = solved
