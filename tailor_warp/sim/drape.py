@@ -2,7 +2,10 @@
 
 Two Newton cloth solvers are available. ``style3d`` (projective dynamics with a PCG global solve)
 is the default because it converges on garment-length cloth at a cost a CPU can pay: a 40 x 40
-(78 cm) cotton sheet hanging for 1 s stretches 0.05 % with 1 substep x 4 iterations. ``vbd``
+(78 cm) cotton sheet hanging for 1 s stretches 0.05 % with 1 substep x 4 iterations. Its PCG
+gets a coarse correction (``coarse_solve``): with Newton's Jacobi preconditioner alone, ten
+iterations leave a garment's translation almost unsolved, so it falls or slides at a small
+fraction of its real speed and a drape comes to a rest the physics would not. ``vbd``
 (vertex block descent, Gauss-Seidel over colour groups) needs many sweeps on light, stiff cloth:
 the same sheet creeps to 5-7 % at 10 substeps x 1 iteration, and a 1 cm t-shirt on the Anny body
 stretched past 100 % in 0.5 s there, so a VBD drape certifies the solver's convergence rather than
@@ -110,7 +113,8 @@ class DrapeSettings:
     stop_when_settled: bool = True
     fps: float = 60.0
     # Style3D: 2 substeps keep a falling particle's motion per step (<= 8 mm at 1 m/s) inside the
-    # contact reach; 4 nonlinear iterations (10 PCG iterations each) converge the hanging sheet.
+    # contact reach; 4 nonlinear iterations of 10 PCG iterations each, with the coarse correction,
+    # move a garment on the body as a converged solve does (benchmarks/results/cpu-2026-12-24-d/).
     # VBD is Gauss-Seidel: on light, stiff cloth a few sweeps leave the long-wavelength sag
     # unconverged, which shows as stretch that grows while the garment hangs; smaller steps
     # converge far better per sweep than more sweeps per step (a 38 cm sheet hanging 1 s: 2x4
@@ -118,6 +122,11 @@ class DrapeSettings:
     solver: str = "style3d"
     substeps: int = 2
     iterations: int = 4
+    # Style3D only: PCG iterations of each nonlinear iteration's global solve (Newton's default)
+    linear_iterations: int = 10
+    # Style3D only: add each garment's translation to the PCG's Jacobi preconditioner
+    # (``coarse_solve``); off, Newton's preconditioner alone leaves a garment hanging in the air
+    coarse_correction: bool = True
     # gravity ramps from 0 to g over the first frames, as GarmentCode's zero-gravity start: a
     # garment fitted a few mm off the body then settles instead of dropping and bouncing
     gravity_ramp_frames: int = 15
@@ -168,6 +177,7 @@ class DrapeSettings:
         check_range("drape setting", "fps", self.fps, 1.0, 10_000.0)
         check_range("drape setting", "substeps", self.substeps, 1, 1000)
         check_range("drape setting", "iterations", self.iterations, 1, 1000)
+        check_range("drape setting", "linear_iterations", self.linear_iterations, 1, 10_000)
         check_range("drape setting", "particle_radius", self.particle_radius, 1e-4, 0.05)
         check_range("drape setting", "contact_gap", self.contact_gap, 0.0, 0.1)
         check_range("drape setting", "contact_ke", self.contact_ke, 1.0, 1e9)
@@ -179,7 +189,7 @@ class DrapeSettings:
         check_range("drape setting", "settle_frames", self.settle_frames, 1, 100_000)
         check_range("drape setting", "min_full_gravity_frames", self.min_full_gravity_frames, 0, 100_000)
         check_range("drape setting", "verify_frames", self.verify_frames, 1, 100_000)
-        integers = ("frames", "substeps", "iterations", "gravity_ramp_frames", "self_contact_detections", "self_contact_interval",
+        integers = ("frames", "substeps", "iterations", "linear_iterations", "gravity_ramp_frames", "self_contact_detections", "self_contact_interval",
                     "settle_frames", "min_full_gravity_frames", "verify_frames")
         for name in integers:
             if int(getattr(self, name)) != getattr(self, name):
@@ -394,17 +404,24 @@ def _no_broad_phase(particle_q, particle_qd, dt: float) -> None:
     """Style3D's broad phase skipped: the contact candidates of the last detection stay in use."""
 
 
-def _solver(model, settings: DrapeSettings):
+def _solver(model, settings: DrapeSettings, counts: list[int]):
+    """The configured solver for ``model``, whose particles are the cloths' (``counts`` each, in order)."""
     import newton
 
     if settings.solver == "style3d":
         # Style3D prints its precompute timing on stdout; keep stdout for our --json output
         with contextlib.redirect_stdout(sys.stderr):
-            solver = newton.solvers.SolverStyle3D(model, config=newton.solvers.SolverStyle3D.Config(iterations=settings.iterations))
+            solver = newton.solvers.SolverStyle3D(model, config=newton.solvers.SolverStyle3D.Config(
+                iterations=settings.iterations, linear_iterations=settings.linear_iterations))
         if settings.self_contact:
             solver.collision.radius = settings.self_contact_margin
-        else:
-            solver.collision = None
+        else:  # Style3D applies the body contact through its collision handler too: keep it, without self-contact
+            solver.collision.stiff_vf = solver.collision.stiff_ee = solver.collision.stiff_ef = 0.0
+        if settings.coarse_correction:
+            from tailor_warp.sim.coarse_solve import TwoLevelPcg
+
+            garment = np.repeat(np.arange(len(counts)), counts)
+            solver.linear_solver = TwoLevelPcg(solver, garment)
         return solver
     slot = newton.solvers.SolverVBD.CollisionSlot
     once = newton.solvers.SolverVBD.CollisionFrequencyType.PRE_INIT
@@ -473,7 +490,7 @@ def drape(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         model, body_mesh = build_model(body_vertices, body_faces, cloths, settings, device)
-        solver = _solver(model, settings)
+        solver = _solver(model, settings, [len(c.vertices) for c in cloths])
     pipeline = newton.CollisionPipeline(model, soft_contact_gap=settings.contact_gap)
     contacts = pipeline.contacts()
     state0, state1, control = model.state(), model.state(), model.control()
