@@ -6,9 +6,10 @@ the contact Hessian's diagonal ``H`` (body contact, friction and self-contact). 
 conjugate gradients with a Jacobi preconditioner for a fixed number of iterations. On cloth ``L``
 dwarfs ``M / dt^2`` (stiff fabric, light particles, short steps: about 10^5 to 1 on the demo's
 trousers), and the mode Jacobi CG converges slowest is the smoothest one, the garment translating
-as a whole, which is what gravity drives. Ten iterations resolve about 1 % of one step's fall, so
-an unconverged solve holds a garment up as if it were glued in place, and the rest a drape finds
-is the solver's, not the physics' (``benchmarks/results/cpu-2026-12-24-d/``).
+as a whole, which is what gravity drives. With the drape's ten iterations a garment far from the
+body fell 0.15 % as far as it should: an unconverged solve holds a garment up as if it were glued
+in place, and the rest a drape finds is the solver's, not the physics'
+(``benchmarks/results/cpu-2026-12-24-d/``).
 
 The coarse correction is the two-level additive preconditioner
 

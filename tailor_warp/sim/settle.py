@@ -6,9 +6,11 @@ pattern the fitted garment is sewn from), then drapes all garments together on t
 on those patterns, until static equilibrium (the drape's own stop rule: 30 frames at full gravity,
 then static for ``settle_frames`` and verified over ``verify_frames`` more), for at most
 ``SETTLE_FRAMES`` frames; then it flattens the patterns again from that rest shape and drapes
-once more (``SETTLE_PASSES``). Where the fabric has slack it folds; where the fit left it curved
-in a way the pattern cannot sew, it relaxes. The last frame becomes the garment's ``vertices``;
-the fitted shape stays in ``fitted_vertices``.
+again (``SETTLE_PASSES`` in all). The first pass ramps gravity up, as every drape from a fitted
+shape does; the later ones start from a garment already resting under its weight, so they begin at
+full gravity (a ramp would unload it and let it spring back first). Where the fabric has slack it
+folds; where the fit left it curved in a way the pattern cannot sew, it relaxes. The last frame
+becomes the garment's ``vertices``; the fitted shape stays in ``fitted_vertices``.
 """
 
 from __future__ import annotations
@@ -32,11 +34,12 @@ log = logging.getLogger(__name__)
 # still moving at 3 s is not coming to rest (simcheck then says so), more frames would only cost time
 SETTLE_FRAMES = 180
 SETTLE = DrapeSettings(frames=SETTLE_FRAMES)
-# flatten-and-drape passes: the first relaxes what the fitted shape's pattern cannot sew, the
-# second flattens the pattern from that rest shape and lets the garment relax onto it again: the
-# relaxation slows as the static rule is approached, and a new pattern restarts it (measured in
-# benchmarks/results/settle-thresholds-cpu.md)
-SETTLE_PASSES = 2
+# flatten-and-drape passes: the first relaxes what the fitted shape's pattern cannot sew and lets
+# the garment slide to where the body holds it, each later one flattens the pattern from the last
+# rest shape and lets the garment relax onto it again: the relaxation slows as the static rule is
+# approached, and a new pattern restarts it (benchmarks/results/settle-thresholds-cpu.md; a third
+# pass, once the drape's solve converged: benchmarks/results/cpu-2026-12-24-d/)
+SETTLE_PASSES = 3
 
 
 @dataclass
@@ -88,14 +91,15 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
     templates = [g.pattern_uv for g in garments]
     current, details = list(garments), {g.name: {} for g in garments}
     frames, settled_frames, seconds = [], [], 0.0
-    for _ in range(passes):
+    for done in range(passes):
         flattened = []
         for g, template in zip(current, templates):
             g, report = _reflattened(g, template)
             flattened.append(g)
             details[g.name]["flatten"] = report
         cloths = [Cloth(g.name, g.vertices, g.faces, garment_fabric(g, None), pattern=garment_pattern(g)) for g in flattened]
-        run = drape(body.vertices, body.faces, cloths, settings, device=device, progress=progress)
+        at_rest = dataclasses.replace(settings, gravity_ramp_frames=0) if done else settings
+        run = drape(body.vertices, body.faces, cloths, at_rest, device=device, progress=progress)
         seconds += run.seconds
         frames.append(run.frames)
         settled_frames.append(run.settled_frame)
