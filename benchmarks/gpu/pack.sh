@@ -45,5 +45,6 @@ part=$(ls -d .dev/gpu-parts/part-* | wc -l)
 rm -rf .dev/gpu-parts/dl .dev/gpu-parts/split
 $py -m pip wheel -q --no-deps --no-build-isolation -w .dev/gpu . > /dev/null
 $py -c "import pickle, sys; from tailor_warp.body import build_body; open(sys.argv[1], 'wb').write(pickle.dumps(build_body()))" .dev/gpu/body.pkl
-cp benchmarks/gpu/run.sh benchmarks/gpu/with_body.py benchmarks/gpu/pickled_body.py benchmarks/gpu/host_profile.py .dev/gpu/
+cp benchmarks/gpu/run.sh benchmarks/gpu/with_body.py benchmarks/gpu/pickled_body.py benchmarks/gpu/host_profile.py \
+  benchmarks/gpu/cuda_fall.py .dev/gpu/
 echo "carry .dev/gpu-parts/part-1 ... part-$part one per call, then .dev/gpu:"; du -sh .dev/gpu-parts/part-* .dev/gpu | sed 's/^/  /'

@@ -19,6 +19,7 @@
 #   anny     Anny's model built there (its cache), so that a later call's first avatar does not pay for it
 #   hostprofile one avatar (it compiles the kernels), then a warm one under Python's profiler (host_profile.py):
 #            the host functions that take the time the GPU is idle; pack.sh --all
+#   fall     a sheet's free fall on cuda:0 and the CPU, the drape's coarse correction against Newton's PCG (cuda_fall.py)
 # Each stage writes its output under $OUT.
 export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=${IGL_NUM_THREADS:-1}  # libigl on one thread unless the caller says otherwise
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
@@ -73,6 +74,8 @@ inprocess)
   eval timeout 500 $T bench generate --device cuda --avatars 3 --profile --json 2>&1 | grep -E '^\{|Error|error|Traceback' | tee $OUT/generate_in_process.jsonl ;;
 anny)
   anny_model ;;
+fall)
+  REPO=$PWD; (cd /tmp && timeout 200 python3 $REPO/.dev/gpu/cuda_fall.py $REPO/tests) 2>&1 | grep -E 'fell|Error|error' | tee $OUT/cuda_fall.txt ;;
 hostprofile)
   timeout 500 python3 $PWD/.dev/gpu/host_profile.py $OUT --device cuda 2>&1 | grep -vE '^Module |took [0-9.]+ ms' | tail -240 > $OUT/host_profile.txt; head -3 $OUT/host_profile.txt ;;
 fitprofile)  # the outfit's fit under the profiler, and the profiler's own CUDA test
