@@ -1,6 +1,6 @@
-"""The drape's two-level PCG (``tailor_warp.sim.coarse_solve``): its coarse matrix against a dense
-product, its solve against scipy's direct solve, and a cloth in free fall against the integrator's
-exact fall, which Newton's Jacobi PCG alone misses by far."""
+"""The drape's two-level PCG (``tailor_warp.sim.coarse_solve``): its coarse block against the system
+matrix's sum, its solve against scipy's direct solve, and a cloth in free fall against Newton's own
+PCG run to convergence; Newton's Jacobi PCG at the drape's 10 iterations misses both by far."""
 
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ def sheet(count: int, spacing: float) -> Cloth:
     return Cloth("sheet", vertices, faces, fabric_named("cotton"), pattern=vertices[faces][:, :, :2].copy())
 
 
+# a one-triangle body 50 m below the sheet: nothing to touch
 FAR_BODY = (np.array([[0.0, -50.0, 0.0], [1.0, -50.0, 0.0], [0.0, -50.0, 1.0]]), np.array([[0, 1, 2]]))
 
 
