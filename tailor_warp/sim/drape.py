@@ -417,6 +417,7 @@ def _solver(model, settings: DrapeSettings, counts: list[int]):
             solver.collision.radius = settings.self_contact_margin
         else:  # Style3D applies the body contact through its collision handler too: keep it, without self-contact
             solver.collision.stiff_vf = solver.collision.stiff_ee = solver.collision.stiff_ef = 0.0
+            solver.collision.frame_begin = _no_broad_phase  # no self-contact candidates to find
         if settings.coarse_correction:
             from tailor_warp.sim.coarse_solve import TwoLevelPcg
 
@@ -510,7 +511,7 @@ def drape(
     velocity_scale = float(np.exp(-settings.air_damping * dt))
     stopped, reason = None, ""
     settled, static_run = None, 0
-    collision = solver.collision if settings.solver == "style3d" else None
+    collision = solver.collision if settings.solver == "style3d" and settings.self_contact else None
     broad_phase = collision.frame_begin if collision is not None else None
     sew_frames = sewing.frames if sewing is not None else 0
     close_seams = _seam_closer(sewing, 1.0 / settings.fps / settings.substeps, device) if sewing is not None else None
