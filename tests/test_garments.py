@@ -174,6 +174,47 @@ def test_every_template_on_every_body(template, body, built, bodies):
     check_garment(built(template, body), bodies[body], template)
 
 
+def _tape_measure(body, y: float) -> float:
+    """The body's girth at height ``y`` as a tape measure reads it: the convex hull's perimeter of the
+    trimesh section loop around the body's centre line (arms and legs are other loops)."""
+    import trimesh
+    from scipy.spatial import ConvexHull
+
+    section = trimesh.Trimesh(body.vertices, body.faces, process=False).section(plane_origin=[0, y, 0], plane_normal=[0, 1, 0])
+    loops = [loop[:, [0, 2]] for loop in section.discrete]
+    centre = min(loops, key=lambda loop: np.abs(loop[:, 0].mean()))
+    ring = centre[ConvexHull(centre).vertices]
+    return float(np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum())
+
+
+@pytest.mark.parametrize("template", ["trousers", "shorts", "skirt_pencil", "skirt_aline"])
+def test_bottoms_are_cut_to_the_body_at_the_waist_and_seat(template, bodies):
+    """A waistband is cut to the body's girth where it sits plus WAISTBAND_EASE (it holds the garment
+    up); trousers' panels meet round the seat at the hip girth plus the design's ease. Measured on the
+    pattern's outlines against the body's own sections (both legs: each trousers panel is one leg's;
+    a skirt's panels are cut on the fold)."""
+    from tailor_warp.garments import designs
+    from tailor_warp.garments.placement import horizontal_extent
+    from tailor_warp.garments.sizing import body_sizes
+    from tailor_warp.template_library import find_template
+
+    body = bodies["average"]
+    info = find_template(template, ())
+    params = designs.checked_design(template, info.design, None)
+    pattern = designs.FAMILIES[info.family](body_sizes(body), template, info.category, params)
+    waist_y = body_sizes(body).heights["waist"] - params["rise_drop"]
+    waist = 2.0 * sum(p.edge("waist").length() for p in pattern.panels)
+    assert waist == pytest.approx(_tape_measure(body, waist_y) + designs.WAISTBAND_EASE, abs=0.01)
+    if info.family == "trousers":
+        hip_y = body.measurements["hip_height"]
+        widths = []
+        for p in pattern.panels:
+            outline = np.vstack([e.dense()[:-1] for e in p.edges])
+            lo, hi = horizontal_extent(outline, np.array([hip_y - waist_y]))
+            widths.append(float(hi[0] - lo[0]))
+        assert 2.0 * sum(widths) == pytest.approx(_tape_measure(body, hip_y) + params["ease"], abs=0.015)
+
+
 # ----------------------------------------------------------------------------- design parameters
 
 def _loop_height(garment, label: str) -> float:

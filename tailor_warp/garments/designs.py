@@ -24,6 +24,11 @@ from tailor_warp.garments.sizing import Sizes
 
 CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
 MAX_SPREAD = 0.95  # a cone flatter than this would stand out from the body like a disc
+# a waistband is cut this much over the body's girth where it sits (a finger slides under it): the
+# body widens below it, so the band holds the garment up; a looser one slides down to the hips
+WAISTBAND_EASE = 0.02
+# the least crotch extension of a trouser front and back panel, where the seat alone is as wide as the thigh
+MIN_CROTCH_EXTENSION = {"front": 0.03, "back": 0.05}
 
 
 def hem_height(sizes: Sizes, level: str, offset: float) -> float:
@@ -183,11 +188,13 @@ def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sle
     return Panel("sleeve", edges, Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths))
 
 
-def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: float | None = None) -> Pattern:
+def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: float | None = None,
+             waist_girth: float | None = None) -> Pattern:
     """A front and a back panel for the left leg, joined to the right leg along the crotch curves.
 
     Panel u = 0 is the leg's crease; the front's outer side is at +u. The back takes the larger
-    share of the seat and thigh, as trousers are cut.
+    share of the seat and thigh, as trousers are cut. ``waist_y`` and ``waist_girth`` place and size
+    a waist that is sewn to a bodice (a jumpsuit's) instead of finished with a waistband.
     """
     h, g = sizes.heights, sizes.girths
     ease = design["ease"]
@@ -197,44 +204,57 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
     if hem_y > crotch_y - 0.04:
         raise InvalidParameterError(f"{name} length {design['length']!r} is above the crotch: expected 'thigh' or longer")
     hip_y = min(h["hip"], top_y - 0.04)
-    waist = float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + 0.5 * ease + 0.02
+    waist = waist_girth if waist_girth is not None else float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + WAISTBAND_EASE
     seat = max(g["hip"] + ease, waist)
+    shares = {"front": 0.45, "back": 0.55}
+    # each panel covers its share of half the seat above the crotch; below it the leg takes its share
+    # of the thigh, and the crotch extension makes up what the seat's share lacks of the thigh's
+    extension = {k: max(share * (g["thigh"] + ease - 0.5 * seat), MIN_CROTCH_EXTENSION[k]) for k, share in shares.items()}
+    leg_width = {k: 0.5 * share * seat + extension[k] for k, share in shares.items()}
+    thigh = sum(leg_width.values())
     knee_y, ankle_y = h["knee"], h["ankle"]
     leg_levels = np.array([ankle_y, knee_y, crotch_y - 0.03, crotch_y + 0.1])
-    leg_girths = np.array([g["ankle"] + ease + 0.10, g["knee"] + ease + 0.05, g["thigh"] + ease, g["thigh"] + ease])
-    thigh = leg_girths[2]
+    leg_girths = np.array([g["ankle"] + ease + 0.10, g["knee"] + ease + 0.05, thigh, thigh])
     hem = max(float(np.interp(hem_y, leg_levels, leg_girths)) * design["flare"], g["ankle"] + 0.1)
     above_hem = leg_levels > hem_y  # the leg's ring starts at the hem
     leg_levels = np.concatenate([[hem_y], leg_levels[above_hem]])
     leg_girths = np.concatenate([[hem], leg_girths[above_hem]])
 
-    def half(share: float, ext: float) -> list[Edge]:
+    def half(panel: str) -> list[Edge]:
         v = lambda y: y - top_y  # panel v is height below the waist seam
-        w_leg, w_hem = share * thigh, share * hem
-        inner = -0.5 * w_leg  # the centre front/back line above the crotch
-        outer_hip = max(0.5 * seat * share + inner, 0.5 * w_leg)
-        outer_top = max(0.25 * waist + inner, 0.5 * w_leg - 0.03)
-        cx = inner - ext
+        share, ext = shares[panel], extension[panel]
+        w_leg, w_hem = leg_width[panel], share * hem
+        # u = 0 is the leg's crease: the leg spans +-w_leg / 2 at the crotch, the centre front (back)
+        # line, sewn to the other leg's, stands ext in from its inner edge; the side rises from the
+        # hem to the crotch, straight up to the seat (the panel is its share of the seat wide there),
+        # then curves in to the waist
+        inner, cx, outer = ext - 0.5 * w_leg, -0.5 * w_leg, 0.5 * w_leg
+        outer_top = inner + 0.25 * waist  # the waist splits evenly, as a bodice's hem does
         return [
             line("hem", (-0.5 * w_hem, v(hem_y)), (0.5 * w_hem, v(hem_y))),
-            curve("outseam", (0.5 * w_hem, v(hem_y)), (0.5 * w_leg, v(crotch_y)), (outer_hip, v(hip_y)), (outer_top, 0.0)),
+            curve("outseam", (0.5 * w_hem, v(hem_y)), (outer, v(crotch_y + 0.4 * (hem_y - crotch_y))), (outer, v(crotch_y))),
+            line("seat", (outer, v(crotch_y)), (outer, v(hip_y))),
+            curve("hip", (outer, v(hip_y)), (outer, 0.5 * v(hip_y)), (outer_top, 0.0)),
             line("waist", (outer_top, 0.0), (inner, 0.0)),
-            curve("crotch", (inner, 0.0), (inner, v(hip_y)), (inner - 0.2 * ext, v(crotch_y)), (cx, v(crotch_y))),
+            # the centre line runs straight down to the seat, then the crotch scoops out to the inseam
+            line("centre", (inner, 0.0), (inner, v(hip_y))),
+            curve("crotch", (inner, v(hip_y)), (inner, v(crotch_y)), (cx, v(crotch_y))),
             # the inseam leaves the crotch point curving down: its control lies 40 % of the way to the hem
             curve("inseam", (cx, v(crotch_y)), (-0.5 * w_leg, v(crotch_y + 0.4 * (hem_y - crotch_y))), (-0.5 * w_hem, v(hem_y))),
         ]
 
-    front_share, back_share = 0.45, 0.55
+    front_share = shares["front"]
     hip_levels = np.array([crotch_y, hip_y, top_y])
     hip_girths = np.array([seat, seat, waist])
     common = {"part": "leg", "anchor": "span", "v0": top_y, "levels": leg_levels, "girths": leg_girths,
               "hip_blend": (crotch_y - 0.02, hip_y), "hip_levels": hip_levels, "hip_girths": hip_girths}
-    front = Panel("front_leg", half(front_share, 0.04),
+    front = Panel("front_leg", half("front"),
                   Placement(turn=-0.5 * front_share, turn_end=0.5 * front_share, hip_turns=(0.0, 0.25), **common))
-    back = Panel("back_leg", _flip(half(back_share, 0.07)),
+    back = Panel("back_leg", _flip(half("back")),
                  Placement(turn=0.5 * front_share, turn_end=1.0 - 0.5 * front_share, hip_turns=(0.25, 0.5), **common))
-    seams = [Seam(("front_leg", "outseam"), ("back_leg", "outseam")), Seam(("front_leg", "inseam"), ("back_leg", "inseam")),
-             Seam(("front_leg", "crotch"), ("front_leg", "crotch")), Seam(("back_leg", "crotch"), ("back_leg", "crotch"))]
+    seams = [Seam(("front_leg", side), ("back_leg", side)) for side in ("outseam", "seat", "hip")]
+    seams += [Seam(("front_leg", "inseam"), ("back_leg", "inseam")),
+              *(Seam((panel, edge), (panel, edge)) for panel in ("front_leg", "back_leg") for edge in ("centre", "crotch"))]
     boundaries = {("front_leg", "hem"): "hem", ("back_leg", "hem"): "hem",
                   ("front_leg", "waist"): "waist", ("back_leg", "waist"): "waist"}
     return Pattern(name, category, [front, back], seams, boundaries, dict(design))
@@ -252,7 +272,7 @@ def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
     hem_y = hem_height(sizes, design["length"], design["length_offset"])
     if hem_y > h["hip"] - 0.05:
         raise InvalidParameterError(f"{name} length {design['length']!r} is too short for a skirt: expected 'crotch' or longer")
-    waist = float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + 0.5 * ease + 0.02
+    waist = float(np.interp(top_y, sizes.torso_levels, sizes.torso_girth)) + WAISTBAND_EASE
     hip_y = min(h["hip"], top_y - 0.06)
     hip = max(g["hip"] + ease, waist)
     if design["flare"] >= CONE_FLARE:
@@ -320,7 +340,9 @@ def jumpsuit(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
     """A top whose hem is sewn at the waist to trousers."""
     waist_y = sizes.heights["waist"] - design["rise_drop"]
     bodice = top(sizes, name, category, dict(design, flare=1.0), hem_y=waist_y)
-    legs = trousers(sizes, name, category, design, waist_y=waist_y)
+    # the front and back are cut on the fold: their half hems go round the body twice
+    hem_girth = 2.0 * sum(e.length() for p in bodice.panels if p.name in ("front", "back") for e in p.edges if e.name == "hem")
+    legs = trousers(sizes, name, category, design, waist_y=waist_y, waist_girth=hem_girth)
     seams = bodice.seams + legs.seams + [Seam(("front", "hem"), ("front_leg", "waist")), Seam(("back", "hem"), ("back_leg", "waist"))]
     boundaries = {k: v for k, v in bodice.boundaries.items() if v != "hem"}
     boundaries.update({k: v for k, v in legs.boundaries.items() if v != "waist"})
