@@ -1,5 +1,6 @@
 """The settle acceptance matrix: every built-in template on the five bodies of examples/fit_bodies.py,
-built, fitted, settled (re-flattened pattern, drape to rest) and re-draped by simcheck.
+built (cut to the spec's words, as generate builds it), fitted, settled (re-flattened pattern,
+drape to rest) and re-draped by simcheck.
 
 Success looks like: every row READY, strain p95 <= 2 % and peak <= 8 % against the pattern, the
 re-drape of the settled garment moving it < 2 mm on average. Each row is appended to ``--out`` as
@@ -65,7 +66,7 @@ def main() -> None:
 
     from tailor_warp.body import build_body
     from tailor_warp.fit import FitSettings, fit_garment
-    from tailor_warp.garments import build_garment
+    from tailor_warp.garments import build_garment, find_template
     from tailor_warp.sim import simcheck
     from tailor_warp.sim.settle import settle
     from tailor_warp.spec import BodySpec, GarmentSpec
@@ -83,8 +84,10 @@ def main() -> None:
             if (template, body_name) in done:
                 continue
             started = time.perf_counter()
-            garment = build_garment(template, body, device=args.device)
-            spec = GarmentSpec(category=garment.category, template=template, fit=dict(fits.get(template, {})))
+            fit = dict(fits.get(template, {}))
+            # cut to the spec's words, then fitted, as generate does
+            garment = build_garment(template, body, find_template(template).cut_words(fit) or None, device=args.device)
+            spec = GarmentSpec(category=garment.category, template=template, fit=fit)
             fitted, fit_report = fit_garment(garment, body, spec, settings=FitSettings(device=args.device), progress=False)
             fit_seconds = time.perf_counter() - started
             [settled], settle_report = settle(body, [fitted], device=args.device, progress=False)

@@ -65,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     device = resolve_device(args.device)
     settings = FitSettings(iterations=args.iters, samples=args.samples, seed=args.seed, device=device)
     body = read_body(args.avatar)
-    garment = build_garment(info.name, body, library_dirs=args.library, name=args.id, device=device)
+    garment = build_garment(info.name, body, info.cut_words(spec.fit) or None, library_dirs=args.library, name=args.id,
+                            device=device)  # cut to the spec's words, as generate cuts it
     guidance: Any = "measure"
     if args.guidance == "ism":
         from tailor_warp.fit.ism import ISMGuidance

@@ -44,6 +44,7 @@ from tailor_warp.cache import body_key, cached_stage, fit_key, garment_key, is_c
 from tailor_warp.errors import InvalidParameterError, check_range
 from tailor_warp.gpu_busy import span
 from tailor_warp.spec import AvatarSpec, GarmentSpec
+from tailor_warp.template_library import find_template
 
 log = logging.getLogger(__name__)
 
@@ -135,7 +136,7 @@ def _generated(prompt: str | AvatarSpec, out_dir: Path, seed: int, settings: Gen
     body_inputs = body_key(spec.body)
     body = stage("body", lambda: _cached(cache_dir, "body", body_inputs, partial(_built_body, spec), settings, hits))
 
-    designs = [_design(g, settings.libraries) for g in spec.garments]
+    designs = [find_template(g.template, settings.libraries).cut_words(g.fit) for g in spec.garments]
     garment_keys = [garment_key(g, design, settings.libraries, body_inputs, settings.device or "cpu")
                     for g, design in zip(spec.garments, designs)]
     garment_entries = [(f"garments:{g.template}", key, partial(_built_garment, g, design, body, settings))
@@ -304,13 +305,6 @@ def _built_body(spec: AvatarSpec):
     from tailor_warp.body import build_body
 
     return build_body(spec.body)
-
-
-def _design(garment: GarmentSpec, libraries: tuple[str, ...]) -> dict[str, Any]:
-    """The template design parameters a garment spec sets directly (the rest the fit resolves)."""
-    from tailor_warp.garments import find_template
-
-    return {k: v for k, v in garment.fit.items() if k in find_template(garment.template, libraries).design}
 
 
 def _built_garment(garment: GarmentSpec, design: dict[str, Any], body, settings: GenerateSettings):

@@ -50,6 +50,11 @@ class TemplateInfo:
     mesh: str | None = None
     body: dict[str, Any] | None = None
 
+    def cut_words(self, fit: dict[str, Any]) -> dict[str, Any]:
+        """The words of a garment spec's ``fit`` that are this template's design parameters: the
+        pattern is cut to them (a "midi" skirt is drawn midi), and the fit only corrects the rest."""
+        return {k: v for k, v in fit.items() if k in self.design}
+
     def to_dict(self) -> dict[str, Any]:
         out = {"name": self.name, "category": self.category, "description": self.description,
                "symmetric": self.symmetric, "family": self.family, "fabric": self.fabric, "design": self.design}

@@ -34,7 +34,8 @@ def test_a_failed_fit_is_written_beside_the_avatar_and_keeps_its_earlier_layer(a
     passed = json.loads(report_path.read_text())["fit"]["tshirt"]
     assert passed["passed"] is True and passed["iterations"] == 0
 
-    spec = json.dumps({"fit": {"length": "hip", "sleeve": "elbow"}})
+    # targets the pattern is not cut to (tailor fit cuts it to length and sleeve words, as generate does)
+    spec = json.dumps({"fit": {"hem_above_floor_cm": 70, "sleeve_delta_cm": 8}})
     assert main([*base, "--iters", "10", "--spec", spec]) == 3
     *failed, where = capsys.readouterr().err.strip().splitlines()
     assert failed and all(line.startswith("tailor fit: tshirt failed: ") for line in failed)
@@ -49,6 +50,20 @@ def test_a_failed_fit_is_written_beside_the_avatar_and_keeps_its_earlier_layer(a
     assert failure["layer"].endswith("tshirt.failed.usdc") and validation_errors(failure["layer"]) == [] and len(beside.faces) == failure["faces"]
     assert not np.allclose(beside.vertices, earlier.vertices) and np.isfinite(beside.vertices).all()
     assert validation_errors(avatar) == []
+
+
+def test_the_template_is_cut_to_the_spec_words_before_the_fit(tmp_path):
+    """Unfitted (0 iterations), a t-shirt asked for elbow sleeves already has them: ``tailor fit`` cuts
+    the pattern to the spec's length and sleeve words, as generate does, and the fit only corrects the
+    rest (the manifest's t-shirt has short sleeves, 10 cm and more above the elbow)."""
+    from tailor_warp.body import build_body, write_avatar
+
+    avatar = write_avatar(tmp_path, build_body())
+    spec = json.dumps({"fit": {"length": "hip", "sleeve": "elbow"}})
+    args = ["fit", "--avatar", str(avatar), "--template", "tshirt", "--samples", "2000", "--no-settle", "--iters", "0", "--spec", spec]
+    assert main(args) == 0
+    fit = json.loads((avatar.parent / "report.json").read_text())["fit"]["tshirt"]
+    assert {t["kind"] for t in fit["targets"]} == {"hem_height", "sleeve_end"} and fit["passed"] is True
 
 
 @pytest.mark.parametrize("extra, message", [
