@@ -138,14 +138,15 @@ def test_tailor_fit_exits_3_naming_every_missed_target(body, tmp_path, capsys):
     from tailor_warp.cli import main
 
     avatar = write_avatar(tmp_path / "avatar", body)
-    # a t-shirt asked for a knee-length hem and wrist-length sleeves, given two iterations to get there
-    spec = json.dumps({"fit": {"length": "knee", "sleeve": "long"}})
+    # a t-shirt asked for a hem 40 cm lower and sleeves 25 cm longer, given two iterations to get there
+    # (deltas: the pattern is cut to length and sleeve words, so words would be met before the fit)
+    spec = json.dumps({"fit": {"length_delta_cm": 40, "sleeve_delta_cm": 25}})
     code = main(["fit", "--avatar", str(avatar), "--template", "tshirt", "--iters", "2", "--samples", "1000", "--spec", spec])
     assert code == 3
     lines = capsys.readouterr().err.strip().splitlines()
     failed = [line for line in lines if "failed:" in line]
-    assert any("hem_height" in line and "length=knee" in line for line in failed)
-    assert any("sleeve_end" in line and "sleeve=long" in line for line in failed)
+    assert any("hem_height" in line and "length_delta_cm=40" in line for line in failed)
+    assert any("sleeve_end" in line and "sleeve_delta_cm=25" in line for line in failed)
     report = json.loads((avatar.parent / "report.json").read_text())["fit"]["tshirt"]
     assert report["passed"] is False
     assert len(report["failures"]) == len(failed)
