@@ -190,7 +190,7 @@ def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sle
 
 def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: float | None = None,
              waist_girth: float | None = None) -> Pattern:
-    """A front and a back panel for the left leg, joined to the right leg along the crotch curves.
+    """A front and a back panel for the left leg, joined to the right leg along the centre lines and crotch curves.
 
     Panel u = 0 is the leg's crease; the front's outer side is at +u. The back takes the larger
     share of the seat and thigh, as trousers are cut. ``waist_y`` and ``waist_girth`` place and size
