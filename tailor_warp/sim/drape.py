@@ -518,7 +518,7 @@ def drape(
 
     def simulate_frame(frame: int) -> None:
         nonlocal state0, state1
-        if settings.solver == "style3d" and settings.self_contact:
+        if collision is not None:
             solver.rebuild_bvh(state0)  # Style3D refits its self-contact BVH per step; rebuild per frame
         for sub in range(settings.substeps):
             if collision is not None:
