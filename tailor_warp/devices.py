@@ -20,3 +20,15 @@ def resolve_device(device: str | None = None) -> str:
         raise InvalidParameterError(f"device {device!r} is not available: expected one of {', '.join(available)}")
     return name
 
+
+
+def warp_threads(device: str | None, threads: int) -> int:
+    """How many Python threads may run Warp work on ``device`` at once: ``threads`` on the CPU, one on CUDA.
+
+    A CUDA device's current Warp stream is process state, not per thread: ``wp.ScopedStream``
+    (``array.numpy()`` enters one on the null stream) saves it on entry and restores it on exit,
+    so two threads interleaving those scopes can leave the device on the null stream, where no
+    graph capture can begin ("unknown stream"). On CUDA the kernels queue asynchronously anyway,
+    so one thread loses little.
+    """
+    return threads if resolve_device(device) == "cpu" else 1

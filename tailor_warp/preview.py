@@ -26,6 +26,7 @@ import numpy as np
 
 from tailor_warp.atomic import ensure_writable_dir
 from tailor_warp.camera import Camera
+from tailor_warp.devices import warp_threads
 from tailor_warp.errors import (
     InvalidMeshError,
     InvalidParameterError,
@@ -228,11 +229,11 @@ def render_previews(
     """Write ``preview_<view>.png`` for each view and ``preview_sheet.png`` (all side by side).
 
     Returns the written paths, the contact sheet last. Every file is written atomically. The views
-    are rendered in ``threads`` threads at once (default: one per view, up to the CPU count): ray
-    casts and shading are whole-array Warp and numpy work, which releases the GIL.
+    are rendered in ``threads`` threads at once (default: one per view, up to the CPU count; one on
+    CUDA, :func:`~tailor_warp.devices.warp_threads`): ray casts and shading are whole-array Warp and numpy work, which releases the GIL.
     """
     out_dir = ensure_writable_dir(Path(out_dir))
-    threads = min(len(views), os.cpu_count() or 1) if threads is None else threads
+    threads = warp_threads(device, min(len(views), os.cpu_count() or 1) if threads is None else threads)
     with ThreadPoolExecutor(max(threads, 1)) as pool:
         images = list(pool.map(lambda view: render_view(meshes, view, width, height, device, strands=strands), views))
     paths = [write_png(out_dir / f"preview_{view}.png", image) for view, image in zip(views, images)]

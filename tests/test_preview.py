@@ -7,6 +7,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 import trimesh
+import warp as wp
 from scipy.spatial import ConvexHull
 
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
@@ -211,6 +212,28 @@ def test_render_previews_writes_readable_pngs(tmp_path):
             assert (spec.width, spec.height) == (48, 64)
     assert not [p for p in (tmp_path / "previews").iterdir() if p.name.startswith(".")]  # no temporary files left
 
+
+
+@pytest.mark.skipif(not wp.is_cuda_available(), reason="needs a CUDA device")
+def test_previews_on_cuda_leave_the_device_on_its_stream_so_a_capture_can_begin(tmp_path):
+    """Rendered in threads, the views' ``array.numpy()`` scopes interleave on the one device stream and
+    left it on the null stream, where simcheck's graph capture failed ("unknown stream")."""
+    meshes = [_sphere(0.3, (0.0, 1.5, 0.0)), PreviewMesh(*_box_arrays(), (0.2, 0.4, 0.8))]
+    cuda = wp.get_device("cuda:0")
+    stream = cuda.stream
+    for _ in range(4):
+        render_previews(meshes, tmp_path / "previews", width=96, height=128, device="cuda:0", threads=3)
+    assert cuda.stream is stream
+    counter = wp.zeros(1, dtype=wp.int32, device=cuda)
+    with wp.ScopedCapture(device=cuda) as capture:
+        wp.launch(_count, 1, inputs=[counter], device=cuda)
+    wp.capture_launch(capture.graph)
+    assert counter.numpy()[0] == 1
+
+
+@wp.kernel
+def _count(counter: wp.array(dtype=wp.int32)):
+    wp.atomic_add(counter, 0, 1)
 
 def _box_arrays():
     box = trimesh.creation.box([0.5, 1.0, 0.3])

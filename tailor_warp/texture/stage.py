@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tailor_warp.devices import warp_threads
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.texture.bake import TexelMap, texel_map
 from tailor_warp.texture.pattern_space import PatternSpace, pattern_space
@@ -144,7 +145,8 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
     """Texture every garment as its spec asks (``designs`` override the specs' own), in order.
 
     The procedural backend textures the garments in ``threads`` threads at once (default: one per
-    garment, up to the CPU count): its maps are whole-array numpy and Warp work, which releases the GIL.
+    garment, up to the CPU count; one on CUDA, :func:`~tailor_warp.devices.warp_threads`): its maps are
+    whole-array numpy and Warp work, which releases the GIL.
 
     ``size`` is the texture side (default: at least :data:`MIN_TEXELS_PER_CM` on each garment).
 
@@ -188,7 +190,7 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
         return TexturedGarment(garment.name, design.material, _bytes(albedo), _bytes(texture.fabric.normal),
                                _bytes(texture.fabric.roughness), figures)
 
-    threads = min(len(garments), os.cpu_count() or 1) if threads is None else threads
+    threads = warp_threads(device, min(len(garments), os.cpu_count() or 1) if threads is None else threads)
     if pipeline is not None or threads < 2:  # the diffusion model paints one garment at a time
         return [textured(index) for index in range(len(garments))]
     with ThreadPoolExecutor(threads) as pool:
