@@ -95,7 +95,7 @@ def main() -> None:
             g = check.report.garments[0]
             row = {
                 "template": template, "body": body_name, "verdict": g.verdict, "failures": check.report.failures(),
-                "checks": {c.name: c.value for c in g.checks}, "fit_passed": fit_report.passed,
+                "checks": {c.name: c.value for c in g.checks}, "metrics": g.metrics, "fit_passed": fit_report.passed,
                 "settle": settle_report.to_dict(), "simcheck_frames": check.report.frames,
                 "simcheck_settled_frame": check.report.settled_frame, "seconds": {
                     "build_fit": round(fit_seconds, 1), "settle": round(settle_report.seconds, 1),

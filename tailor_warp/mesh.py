@@ -60,3 +60,21 @@ def corner_strain(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.
     ds = np.stack([d[:, 1] - d[:, 0], d[:, 2] - d[:, 0]], axis=-1)  # (F, 3, 2)
     deformation = ds @ np.linalg.inv(dm)
     return np.linalg.svd(deformation, compute_uv=False)[:, 0] - 1.0
+
+
+def grain_strain(pattern_corners: np.ndarray, deformed_corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per triangle (F,): stretch - 1 along the pattern's u axis (the weft) and its v axis (the
+    grain), and the shear angle between them [degrees], from ``pattern_corners`` (F, 3, 2) to
+    ``deformed_corners`` (F, 3, 3).
+
+    Woven cloth shears far more easily than it stretches, and the largest principal stretch of
+    :func:`corner_strain` counts a shear of angle g as about g / 2 of stretch; this tells them apart.
+    """
+    r = np.asarray(pattern_corners, dtype=np.float64)
+    d = np.asarray(deformed_corners, dtype=np.float64)
+    dm = np.stack([r[:, 1] - r[:, 0], r[:, 2] - r[:, 0]], axis=-1)  # (F, 2, 2): columns are edges in (u, v)
+    ds = np.stack([d[:, 1] - d[:, 0], d[:, 2] - d[:, 0]], axis=-1)  # (F, 3, 2)
+    axes = ds @ np.linalg.inv(dm)  # (F, 3, 2): the pattern's u and v axes as worn
+    weft, grain = np.linalg.norm(axes[:, :, 0], axis=1), np.linalg.norm(axes[:, :, 1], axis=1)
+    cosine = np.einsum("ij,ij->i", axes[:, :, 0], axes[:, :, 1]) / (weft * grain)
+    return weft - 1.0, grain - 1.0, np.degrees(np.arcsin(np.clip(np.abs(cosine), 0.0, 1.0)))

@@ -18,7 +18,7 @@ import warp as wp
 
 from tailor_warp.bench.sim import capsule_surface
 from tailor_warp.errors import InvalidParameterError
-from tailor_warp.mesh import triangle_strain
+from tailor_warp.mesh import grain_strain, triangle_strain
 from tailor_warp.sim import FABRICS, READY, DrapeSettings, fabric_named, simcheck
 from tailor_warp.sim.drape import Cloth, drape
 from tailor_warp.sim.fabrics import POISSON_RATIO, newton_cloth_params
@@ -88,6 +88,30 @@ def test_triangle_strain_is_the_stretch_of_a_known_deformation():
     edges = np.linalg.norm(deformed[f] - np.roll(deformed[f], 1, 1), axis=2) / np.linalg.norm(v[f] - np.roll(v[f], 1, 1), axis=2)
     assert (edges <= 1.2 + 1e-9).all()
 
+
+
+def test_grain_strain_tells_shear_from_stretch():
+    """Known deformations of a pattern patch: a simple shear by angle g leaves the length of the
+    weft, while its largest principal stretch is the analytic sqrt(1 + t^2 / 4) + t / 2
+    (t = tan g); a stretch along the grain shows as grain stretch alone."""
+    from scipy.spatial import Delaunay
+
+    rng = np.random.default_rng(1)
+    uv = rng.uniform(0, 0.4, size=(50, 2))
+    f = Delaunay(uv).simplices
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    flat = np.column_stack([uv, np.zeros(len(uv))])
+    angle = np.radians(4.0)
+    sheared = np.column_stack([uv[:, 0] + np.tan(angle) * uv[:, 1], uv[:, 1], np.zeros(len(uv))]) @ q.T
+    weft, grain, shear = grain_strain(uv[f], sheared[f])
+    t = np.tan(angle)
+    np.testing.assert_allclose(triangle_strain(flat, sheared, f), np.sqrt(1 + t * t / 4) + t / 2 - 1, atol=1e-9)
+    np.testing.assert_allclose(weft, 0.0, atol=1e-9)  # x' = x: the weft keeps its length
+    np.testing.assert_allclose(grain, 1 / np.cos(angle) - 1, atol=1e-9)  # the grain leans over by the angle
+    np.testing.assert_allclose(shear, 4.0, atol=1e-9)
+    stretched = (flat * [1.0, 1.03, 1.0]) @ q.T
+    weft, grain, shear = grain_strain(uv[f], stretched[f])
+    np.testing.assert_allclose([weft.max(), grain.min(), grain.max(), shear.max()], [0.0, 0.03, 0.03, 0.0], atol=1e-9)
 
 def _brute_force_crossings(points, edges, sv, sf, same):
     """Segment-triangle crossings by solving p + t d = a + u e1 + v e2 for every pair."""

@@ -106,6 +106,13 @@ def test_pattern_fifteen_percent_too_small_fails_peak_and_p95_strain():
     assert failed(checks) == {"peak_strain", "strain_p95"}
     assert checks["strain_p95"].value == pytest.approx(1 / 0.85 - 1, rel=1e-4)  # float32 frames
     assert checks["peak_strain"].value == pytest.approx(1 / 0.85 - 1, rel=1e-4)
+    # on a pattern the report splits that strain: the weft and the grain stretched alike, no shear
+    rest = 0.85 * grain_frames(v, f)
+    _, metrics, _ = drape_checks(still(v), f, rest, np.zeros(FRAMES), np.zeros(FRAMES), np.full(len(v), 0.01), BODY_V, BODY_F,
+                                 capsule_sdf, DEFAULT_THRESHOLDS, DrapeTiming(SETTLED, RAMP), pattern_axes=True)
+    assert metrics["weft_stretch_p95"] == pytest.approx(1 / 0.85 - 1, rel=1e-4)
+    assert metrics["grain_stretch_p95"] == pytest.approx(1 / 0.85 - 1, rel=1e-4)
+    assert metrics["shear_p95_deg"] == pytest.approx(0.0, abs=0.01)
 
 
 def test_drift_mean_and_max():

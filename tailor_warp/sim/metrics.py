@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from tailor_warp.mesh import corner_strain
+from tailor_warp.mesh import corner_strain, grain_strain
 from tailor_warp.sim.intersections import body_crossings, self_intersections
 from tailor_warp.sim.report import Check
 from tailor_warp.sim.thresholds import Thresholds
@@ -63,12 +63,15 @@ def drape_checks(
     timing: DrapeTiming,
     verify_frames: int = 10,
     device: str = "cpu",
+    pattern_axes: bool = False,
 ) -> tuple[list[Check], dict[str, float], np.ndarray]:
     """The checks on one garment's drape, extra metrics for the report, and its per-vertex strain.
 
     ``positions`` is (T + 1, V, 3) with frame 0 the shape given to the drape; ``rest_corners`` (F,
     3, 2) the pattern the strain is measured against; ``kinetic_energy`` (T,) per frame;
-    ``body_sdf(points)`` returns signed distances to the body (negative inside).
+    ``body_sdf(points)`` returns signed distances to the body (negative inside). With
+    ``pattern_axes`` (``rest_corners`` is a sewing pattern, u along the weft and v along the grain)
+    the metrics split the strain into weft and grain stretch and shear (:func:`~tailor_warp.mesh.grain_strain`).
     """
     start, final = positions[0].astype(np.float64), positions[-1].astype(np.float64)
     finite = bool(np.isfinite(positions).all())
@@ -120,4 +123,8 @@ def drape_checks(
         strain_mean=float(strain.mean()),
         kinetic_energy_peak=float(kinetic_energy.max()),
     )
+    if pattern_axes:  # what strain_p95 is made of: stretch along the weft and the grain, and shear
+        weft, grain, shear = grain_strain(rest_corners, final[faces])
+        metrics.update(weft_stretch_p95=float(np.percentile(weft, 95)), grain_stretch_p95=float(np.percentile(grain, 95)),
+                       shear_p95_deg=float(np.percentile(shear, 95)))
     return checks, metrics, vertex_strain(faces, strain, len(start))

@@ -134,7 +134,7 @@ def simcheck(
         checks, metrics, strain = drape_checks(
             run.positions[k], cloth.faces, cloth.rest_corners(), run.max_speed[k], run.kinetic_energy[k], run.masses[k],
             final_body_v, body_f, body_sdf, thresholds, DrapeTiming(run.settled_frame, settings.gravity_ramp_frames),
-            settings.verify_frames, device,
+            settings.verify_frames, device, pattern_axes=cloth.pattern is not None,
         )
         if len(cloths) > 1 and np.isfinite(run.positions[k][-1]).all():
             # the garment's own self_intersections check does not see the other layers
