@@ -20,26 +20,26 @@ old = np.asarray(g.pattern_uv, dtype=np.float64)
 s_now = pattern_strain(g.vertices, g.faces, g.uv_faces, g.pattern_uv)
 new, rep = flattened_pattern(g)
 s_re = pattern_strain(g.vertices, g.faces, g.uv_faces, new)
-for p, name in enumerate(g.panels):
+
+
+def alone(p: int):
+    """Panel p's local faces, its pattern points and each triangle's strain flattened alone (200 ARAP sweeps)."""
     tri = np.asarray(g.uv_faces)[g.panel_of_face == p]
     used, local = np.unique(tri, return_inverse=True)
     faces = local.reshape(-1, 3).astype(np.int64)
     pts = np.ascontiguousarray(points[used])
     free = arap_uv(pts, faces, np.array([0]), old[used][[0]], old[used], 200)
-    s = triangle_strain(np.column_stack([free, np.zeros(len(free))]), pts, faces)
+    return faces, old[used], triangle_strain(np.column_stack([free, np.zeros(len(free))]), pts, faces)
+
+
+for p, name in enumerate(g.panels):
+    _, _, s = alone(p)
     m = g.panel_of_face == p
-    # also the smallest principal stretch (compression) of the current pattern
     print(f"{name:12s} free ARAP p95 {np.percentile(s,95)*100:5.2f} % max {s.max()*100:5.2f} %   delivered-vs-pattern p95 {np.percentile(s_now[m],95)*100:5.2f} %  re-flattened p95 {np.percentile(s_re[m],95)*100:5.2f} %")
 if len(sys.argv) > 2:
-    p = g.panels.index(sys.argv[2])
-    tri = np.asarray(g.uv_faces)[g.panel_of_face == p]
-    used, local = np.unique(tri, return_inverse=True)
-    faces = local.reshape(-1, 3).astype(np.int64)
-    pts = np.ascontiguousarray(points[used])
-    free = arap_uv(pts, faces, np.array([0]), old[used][[0]], old[used], 200)
-    s = triangle_strain(np.column_stack([free, np.zeros(len(free))]), pts, faces)
-    c = old[used][faces].mean(axis=1)
-    print("pattern u range", old[used][:, 0].min().round(3), old[used][:, 0].max().round(3), "v range", old[used][:, 1].min().round(3), old[used][:, 1].max().round(3))
+    faces, flat, s = alone(g.panels.index(sys.argv[2]))
+    c = flat[faces].mean(axis=1)
+    print("pattern u range", flat[:, 0].min().round(3), flat[:, 0].max().round(3), "v range", flat[:, 1].min().round(3), flat[:, 1].max().round(3))
     vs = np.linspace(c[:, 1].min(), c[:, 1].max(), 9)
     us = np.linspace(c[:, 0].min(), c[:, 0].max(), 9)
     for v0, v1 in itertools.pairwise(vs):
