@@ -21,7 +21,6 @@ def resolve_device(device: str | None = None) -> str:
     return name
 
 
-
 def warp_threads(device: str | None, threads: int) -> int:
     """How many Python threads may run Warp work on ``device`` at once: ``threads`` on the CPU, one on CUDA.
 

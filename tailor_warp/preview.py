@@ -230,7 +230,8 @@ def render_previews(
 
     Returns the written paths, the contact sheet last. Every file is written atomically. The views
     are rendered in ``threads`` threads at once (default: one per view, up to the CPU count; one on
-    CUDA, :func:`~tailor_warp.devices.warp_threads`): ray casts and shading are whole-array Warp and numpy work, which releases the GIL.
+    CUDA, :func:`~tailor_warp.devices.warp_threads`): ray casts and shading are whole-array Warp and
+    numpy work, which releases the GIL.
     """
     out_dir = ensure_writable_dir(Path(out_dir))
     threads = warp_threads(device, min(len(views), os.cpu_count() or 1) if threads is None else threads)
