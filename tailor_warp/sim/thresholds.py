@@ -70,14 +70,17 @@ class Thresholds:
     # deepest cloth vertex inside the body after the drape [m]: contact holds particles a radius
     # (3 mm) off the skin, so more than 5 mm inside means the contact gave way
     penetration_depth: float = 0.005
-    # cloth edges crossing cloth triangles after the drape; GarmentCode allows 300 across its
-    # multi-panel garments; a fitted single-layer garment should keep almost none
-    self_intersections: int = 300
+    # cloth edges crossing cloth triangles after the drape. GarmentCode allows 300 across its
+    # multi-panel garments; over the 60-row settle matrix (12 templates x 5 bodies) and the demo's
+    # outfit every settled garment kept none (benchmarks/results/cpu-2026-12-24-f/matrix_60_summary.md),
+    # so 10 leaves room for a fold that touches itself and still fails a garment that passes through itself
+    self_intersections: int = 10
     # edges of one garment that cross another garment's triangles after the drape (a shirt hem
     # through the trouser waist). All garments are one Newton model, so the drape pushes layers
     # apart (and Style3D untangles layers that start crossed); what stays crossed shows in render
-    # like a body crossing does, so the same limit as body_crossings
-    layer_crossings: int = 35
+    # like a body crossing does, so the same limit as body_crossings (the demo's t-shirt over its
+    # trousers: none)
+    layer_crossings: int = 10
     # principal stretch - 1 against the sewing pattern (the rest shape the drape pulls toward) of
     # the worst triangle, and of the 95th percentile, after the drape. Woven fabric under its own
     # weight strains well under 1 %; a garment whose pattern is a size too small for its body
