@@ -213,7 +213,6 @@ def test_render_previews_writes_readable_pngs(tmp_path):
     assert not [p for p in (tmp_path / "previews").iterdir() if p.name.startswith(".")]  # no temporary files left
 
 
-
 @pytest.mark.skipif(not wp.is_cuda_available(), reason="needs a CUDA device")
 def test_previews_on_cuda_leave_the_device_on_its_stream_so_a_capture_can_begin(tmp_path):
     """Rendered in threads, the views' ``array.numpy()`` scopes interleave on the one device stream and
@@ -234,6 +233,7 @@ def test_previews_on_cuda_leave_the_device_on_its_stream_so_a_capture_can_begin(
 @wp.kernel
 def _count(counter: wp.array(dtype=wp.int32)):
     wp.atomic_add(counter, 0, 1)
+
 
 def _box_arrays():
     box = trimesh.creation.box([0.5, 1.0, 0.3])

@@ -89,7 +89,6 @@ def test_triangle_strain_is_the_stretch_of_a_known_deformation():
     assert (edges <= 1.2 + 1e-9).all()
 
 
-
 def test_grain_strain_tells_shear_from_stretch():
     """Known deformations of a pattern patch: a simple shear by angle g leaves the length of the
     weft, while its largest principal stretch is the analytic sqrt(1 + t^2 / 4) + t / 2
@@ -112,6 +111,7 @@ def test_grain_strain_tells_shear_from_stretch():
     stretched = (flat * [1.0, 1.03, 1.0]) @ q.T
     weft, grain, shear = grain_strain(uv[f], stretched[f])
     np.testing.assert_allclose([weft.max(), grain.min(), grain.max(), shear.max()], [0.0, 0.03, 0.03, 0.0], atol=1e-9)
+
 
 def _brute_force_crossings(points, edges, sv, sf, same):
     """Segment-triangle crossings by solving p + t d = a + u e1 + v e2 for every pair."""
