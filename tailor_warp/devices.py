@@ -1,4 +1,12 @@
-"""Device names: every stage takes ``device="cpu" | "cuda" | "cuda:N"`` (default: CUDA if Warp sees one)."""
+"""Device names: every stage takes ``device="cpu" | "cuda" | "cuda:N"`` (default: CUDA if Warp sees one).
+
+Warp work stays on one thread: a CUDA device's current Warp stream is process state, not per
+thread. ``wp.ScopedStream`` (``array.numpy()`` enters one on the null stream) saves it on entry and
+restores it on exit, so two threads interleaving those scopes can leave the device on the null
+stream, where no graph capture can begin ("unknown stream"). Stages that use threads (the texture
+maps, the previews' shading) run their Warp work on the calling thread and hand only numpy work to
+the pool.
+"""
 
 from __future__ import annotations
 
@@ -19,15 +27,3 @@ def resolve_device(device: str | None = None) -> str:
     if name not in available:
         raise InvalidParameterError(f"device {device!r} is not available: expected one of {', '.join(available)}")
     return name
-
-
-def warp_threads(device: str | None, threads: int) -> int:
-    """How many Python threads may run Warp work on ``device`` at once: ``threads`` on the CPU, one on CUDA.
-
-    A CUDA device's current Warp stream is process state, not per thread: ``wp.ScopedStream``
-    (``array.numpy()`` enters one on the null stream) saves it on entry and restores it on exit,
-    so two threads interleaving those scopes can leave the device on the null stream, where no
-    graph capture can begin ("unknown stream"). On CUDA the kernels queue asynchronously anyway,
-    so one thread loses little.
-    """
-    return threads if resolve_device(device) == "cpu" else 1

@@ -26,7 +26,6 @@ import numpy as np
 
 from tailor_warp.atomic import ensure_writable_dir
 from tailor_warp.camera import Camera
-from tailor_warp.devices import warp_threads
 from tailor_warp.errors import (
     InvalidMeshError,
     InvalidParameterError,
@@ -200,19 +199,42 @@ def render_view(
     smooths silhouettes. ``strands`` (``tailor_warp.hair.preview.PreviewStrands``) are drawn over
     the meshes with a depth test against them.
     """
+    cast = _cast_view(meshes, view, width, height, device, supersample, strands)
+    return _finished(shade(meshes, cast.hits, cast.camera), cast, device, strands)
+
+
+@dataclass
+class _CastView:
+    """A view's camera at the supersampled size, its hits and the size the image is averaged down to."""
+
+    camera: Camera
+    hits: RayHits
+    width: int
+    height: int
+    supersample: int
+
+
+def _cast_view(meshes: list[PreviewMesh], view: str, width: int, height: int, device: str | None, supersample: int,
+               strands: list | None) -> _CastView:
+    """The view's rays cast (the render's first device work), framed on the meshes and the strands."""
     if supersample < 1:
         raise InvalidParameterError(f"preview supersample={supersample} is invalid: expected an integer >= 1")
     lo, hi = mesh_bounds(meshes)
     if strands:
-        from tailor_warp.hair.preview import draw_strands, strand_bounds
+        from tailor_warp.hair.preview import strand_bounds
 
         lo, hi = strand_bounds(strands, lo, hi)
     camera = view_camera(lo, hi, view, width * supersample, height * supersample)
-    hits = cast_rays(meshes, camera, device)
-    image = shade(meshes, hits, camera)
+    return _CastView(camera, cast_rays(meshes, camera, device), width, height, supersample)
+
+
+def _finished(image: np.ndarray, cast: _CastView, device: str | None, strands: list | None) -> np.ndarray:
+    """The shaded image with the strands drawn over it (the render's second device work), averaged down."""
     if strands:
-        image = draw_strands(image, hits.depth, camera, strands, device=device)
-    image = image.astype(np.float64).reshape(height, supersample, width, supersample, 3).mean(axis=(1, 3))
+        from tailor_warp.hair.preview import draw_strands
+
+        image = draw_strands(image, cast.hits.depth, cast.camera, strands, device=device)
+    image = image.astype(np.float64).reshape(cast.height, cast.supersample, cast.width, cast.supersample, 3).mean(axis=(1, 3))
     return (image + 0.5).astype(np.uint8)
 
 
@@ -228,15 +250,17 @@ def render_previews(
 ) -> list[Path]:
     """Write ``preview_<view>.png`` for each view and ``preview_sheet.png`` (all side by side).
 
-    Returns the written paths, the contact sheet last. Every file is written atomically. The views
-    are rendered in ``threads`` threads at once (default: one per view, up to the CPU count; one on
-    CUDA, :func:`~tailor_warp.devices.warp_threads`): ray casts and shading are whole-array Warp and
-    numpy work, which releases the GIL.
+    Returns the written paths, the contact sheet last. Every file is written atomically. The views'
+    rays and strands are Warp work on this thread (a CUDA device's current stream is process state:
+    :mod:`tailor_warp.devices`); their shading, whole-array numpy that releases the
+    GIL, runs in ``threads`` threads at once (default: one per view, up to the CPU count).
     """
     out_dir = ensure_writable_dir(Path(out_dir))
-    threads = warp_threads(device, min(len(views), os.cpu_count() or 1) if threads is None else threads)
+    threads = min(len(views), os.cpu_count() or 1) if threads is None else threads
+    casts = [_cast_view(meshes, view, width, height, device, 2, strands) for view in views]
     with ThreadPoolExecutor(max(threads, 1)) as pool:
-        images = list(pool.map(lambda view: render_view(meshes, view, width, height, device, strands=strands), views))
+        shaded = list(pool.map(lambda cast: shade(meshes, cast.hits, cast.camera), casts))
+    images = [_finished(image, cast, device, strands) for image, cast in zip(shaded, casts)]
     paths = [write_png(out_dir / f"preview_{view}.png", image) for view, image in zip(views, images)]
     paths.append(write_png(out_dir / "preview_sheet.png", contact_sheet(images)))
     return paths

@@ -8,6 +8,7 @@ import OpenImageIO as oiio
 import pytest
 import trimesh
 import warp as wp
+from cuda_capture import captured_launch_runs
 from scipy.spatial import ConvexHull
 
 from tailor_warp.errors import InvalidMeshError, InvalidParameterError
@@ -223,16 +224,7 @@ def test_previews_on_cuda_leave_the_device_on_its_stream_so_a_capture_can_begin(
     for _ in range(4):
         render_previews(meshes, tmp_path / "previews", width=96, height=128, device="cuda:0", threads=3)
     assert cuda.stream is stream
-    counter = wp.zeros(1, dtype=wp.int32, device=cuda)
-    with wp.ScopedCapture(device=cuda) as capture:
-        wp.launch(_count, 1, inputs=[counter], device=cuda)
-    wp.capture_launch(capture.graph)
-    assert counter.numpy()[0] == 1
-
-
-@wp.kernel
-def _count(counter: wp.array(dtype=wp.int32)):
-    wp.atomic_add(counter, 0, 1)
+    assert captured_launch_runs("cuda:0")
 
 
 def _box_arrays():

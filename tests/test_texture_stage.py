@@ -12,6 +12,8 @@ import dataclasses
 import numpy as np
 import OpenImageIO as oiio
 import pytest
+import warp as wp
+from cuda_capture import captured_launch_runs
 from pxr import Usd, UsdShade
 from scipy.ndimage import binary_erosion, gaussian_filter
 from scipy.sparse import coo_matrix
@@ -303,3 +305,18 @@ def test_garments_textured_in_threads_get_the_maps_they_get_one_at_a_time(outfit
         assert texture.figures["pattern"] == design.kind
         for name in ("albedo", "normal", "roughness"):
             np.testing.assert_array_equal(getattr(texture, name), getattr(alone, name), err_msg=f"{design.kind} {name}")
+
+
+@pytest.mark.skipif(not wp.is_cuda_available(), reason="needs a CUDA device")
+def test_garments_textured_in_threads_on_cuda_leave_the_device_on_its_stream_so_a_capture_can_begin(outfit):
+    """The texels are rasterised on the calling thread and only numpy runs in the pool: threads entering
+    ``array.numpy()``'s stream scopes at once left the device on the null stream, where a graph capture
+    fails ("unknown stream")."""
+    _, garment = outfit
+    cuda = wp.get_device("cuda:0")
+    stream = cuda.stream
+    designs = [FabricDesign("denim", seed=1), FabricDesign("camouflage", seed=2), FabricDesign("jersey", material="knit")]
+    for _ in range(3):
+        texture_garments([None] * 3, [garment] * 3, designs=designs, device="cuda:0", size=256, threads=3)
+    assert cuda.stream is stream
+    assert captured_launch_runs("cuda:0")

@@ -10,7 +10,8 @@
 #   njf sim vbd fit ncu   the benchmarks (ncu: DRAM bytes and kernel time of one 40k-vertex NJF step)
 #   generate the whole pipeline on CUDA, twice (the first compiles the kernels); pack.sh --all
 #   warm, batch  Anny's model built there and the kernels compiled, then `tailor bench batch --generate`
-#            through the local pool and Ray on the one GPU (EXECUTORS, AVATARS); pack.sh --all
+#            through the local pool and Ray on the one GPU (EXECUTORS, WORKERS processes sharing it, AVATARS,
+#            GPUS_PER_JOB for Ray: 1/WORKERS lets WORKERS jobs share the GPU); pack.sh --all
 #   avatar   after warm: one avatar with its garments fitted together, then one with them fitted one by one
 #   inprocess Anny's model built there, then three avatars in one process (the first compiles the kernels; the
 #            others are a batch worker's warm avatars) and a fourth under the profiler (the GPU's busy share per
@@ -21,7 +22,9 @@
 #            the host functions that take the time the GPU is idle; pack.sh --all
 #   fall     a sheet's free fall on cuda:0 and the CPU, the drape's coarse correction against Newton's PCG (cuda_fall.py)
 # Each stage writes its output under $OUT.
-export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1 IGL_NUM_THREADS=${IGL_NUM_THREADS:-1}  # libigl on one thread unless the caller says otherwise
+# libigl keeps its default threads, as a user's run does (bench njf's reference sets IGL_NUM_THREADS=1 itself,
+# so that its side and Warp's compare one thread each)
+export PYTHONPATH=$PWD/.dev/site PYTHONUNBUFFERED=1
 R="$PWD/.dev/gpu/with_body.py $PWD/.dev/gpu/body.pkl"
 # the tailor command; -P and batch's cd /tmp: the checkout's tailor_warp/ folder (no templates/ in it)
 # must not shadow the installed package, neither here nor in Ray's workers, which put the driver's cwd on sys.path
@@ -66,8 +69,8 @@ generate)  # needs the anny, usd-core, OpenImageIO and xatlas wheels too (pack.s
 warm)  # Anny's model built on the machine, then one avatar, which compiles the CUDA kernels into Warp's cache
   python3 -c "import time; t = time.perf_counter(); from tailor_warp.body import build_body; build_body(); print(f'anny model build {time.perf_counter() - t:.1f} s')" 2>&1 | tail -1 | tee $OUT/warm.txt
   eval timeout 400 $T bench generate --device cuda --json 2>&1 | grep -E '^\{|Error|error' | tee -a $OUT/warm.txt ;;
-batch)  # after warm: the same generate jobs through the local pool and Ray, one job at a time on the one GPU
-  (cd /tmp && eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers 1 --avatars ${AVATARS:-2} --gpus-per-job 1 --json) 2>&1 \
+batch)  # after warm: the same generate jobs through the local pool and Ray, WORKERS (default 1) at a time on the one GPU
+  (cd /tmp && eval timeout 560 $T bench batch --generate --device cuda --executors ${EXECUTORS:-local,ray} --workers ${WORKERS:-1} --avatars ${AVATARS:-2} --gpus-per-job ${GPUS_PER_JOB:-1} --json) 2>&1 \
     | grep -E '^\{|Error|error|Traceback' | tee -a $OUT/batch.jsonl ;;
 inprocess)
   anny_model

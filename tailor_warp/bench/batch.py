@@ -78,10 +78,10 @@ def measure(args: argparse.Namespace) -> list[dict]:
             if args.generate:
                 from tailor_warp.pipeline import GenerateSettings
 
-                # each executor gets a cache of its own, so neither reuses the other's stages
+                # each executor gets a cache of its own, so neither reuses the other's stages; previews on, as
+                # `tailor batch` writes them
                 settings = GenerateSettings(fit_iterations=args.iters, fit_samples=args.samples, sim_frames=args.frames,
-                                            device=args.device, cache_dir=os.path.join(scratch, "cache"), previews=False,
-                                            progress=False)
+                                            device=args.device, cache_dir=os.path.join(scratch, "cache"), progress=False)
                 job = functools.partial(generate_job, settings=settings)
             else:
                 job = functools.partial(idle_job, seconds=args.job_seconds)

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from tailor_warp.devices import warp_threads
 from tailor_warp.errors import InvalidParameterError
 from tailor_warp.texture.bake import TexelMap, texel_map
 from tailor_warp.texture.pattern_space import PatternSpace, pattern_space
@@ -68,11 +67,21 @@ def texture_size(surface: SurfaceMesh, texels_per_cm: float = MIN_TEXELS_PER_CM)
     return size
 
 
+def garment_texels(garment: Garment, size: int | None = None, device: str | None = None) -> tuple[SurfaceMesh, TexelMap]:
+    """The garment's textured surface and its texel map (``size``: texture side, default by density):
+    the texture's device work, a raster on ``device``; what follows it is numpy."""
+    surface = garment_surface(garment.vertices, garment.faces, garment.uv, garment.uv_faces)
+    return surface, texel_map(surface, texture_size(surface) if size is None else int(size), device)
+
+
 def texture_garment(garment: Garment, design: FabricDesign, size: int | None = None, device: str | None = None) -> GarmentTexture:
     """The procedural maps of ``garment`` in its pattern UVs (``size``: texture side, default by density)."""
-    surface = garment_surface(garment.vertices, garment.faces, garment.uv, garment.uv_faces)
-    size = texture_size(surface) if size is None else int(size)
-    texels = texel_map(surface, size, device)
+    return painted_texture(garment, design, *garment_texels(garment, size, device))
+
+
+def painted_texture(garment: Garment, design: FabricDesign, surface: SurfaceMesh, texels: TexelMap) -> GarmentTexture:
+    """The procedural maps of ``design`` on ``garment``'s texel map: numpy only, no Warp array touched, so any
+    number of threads may paint at once on any device."""
     space = pattern_space(surface, texels, garment.pattern_uv)
     fabric = generate(space.q, design, space.texel_size)
     if design.material == "knit" and design.kind != "ribbing":
@@ -144,9 +153,10 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
                      threads: int | None = None) -> list[TexturedGarment]:
     """Texture every garment as its spec asks (``designs`` override the specs' own), in order.
 
-    The procedural backend textures the garments in ``threads`` threads at once (default: one per
-    garment, up to the CPU count; one on CUDA, :func:`~tailor_warp.devices.warp_threads`): its maps are
-    whole-array numpy and Warp work, which releases the GIL.
+    The procedural backend rasterises every garment's texels on this thread (the device work: one
+    Warp thread on CUDA, :mod:`tailor_warp.devices`), then paints the maps in ``threads``
+    threads at once (default: one per garment, up to the CPU count): whole-array numpy, which releases
+    the GIL.
 
     ``size`` is the texture side (default: at least :data:`MIN_TEXELS_PER_CM` on each garment).
 
@@ -169,10 +179,18 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
     pipeline = _diffusion_pipeline(model_dir, device) if backend == "diffusers" else None
     designs = designs or spec_designs(specs, seed)
 
+    def rastered(garment: Garment) -> tuple[float, SurfaceMesh, TexelMap]:
+        started = time.perf_counter()
+        surface, texels = garment_texels(garment, size, device)
+        return time.perf_counter() - started, surface, texels
+
+    rasters = [rastered(garment) for garment in garments]
+
     def textured(index: int) -> TexturedGarment:
         spec, garment, design = specs[index], garments[index], designs[index]
         started = time.perf_counter()
-        texture = texture_garment(garment, design, size, device)
+        raster_seconds, surface, texels = rasters[index]
+        texture = painted_texture(garment, design, surface, texels)
         albedo, coverage, views = texture.fabric.albedo, 1.0, 0
         if pipeline is not None:
             occluders = [(body.vertices, body.faces)] if body is not None else []
@@ -185,12 +203,12 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
             "texels_per_cm": round(texture.texels_per_cm, 2), "views": views, "coverage": round(coverage, 5),
             "seam_discontinuity": round(seam_discontinuity(albedo, texture.surface), 4),
             "mirror_error": round(mirror_error(albedo, texture.surface, garment.mirror), 4) if design.symmetric else None,
-            "seconds": round(time.perf_counter() - started, 3),
+            "seconds": round(raster_seconds + time.perf_counter() - started, 3),
         }
         return TexturedGarment(garment.name, design.material, _bytes(albedo), _bytes(texture.fabric.normal),
                                _bytes(texture.fabric.roughness), figures)
 
-    threads = warp_threads(device, min(len(garments), os.cpu_count() or 1) if threads is None else threads)
+    threads = min(len(garments), os.cpu_count() or 1) if threads is None else threads
     if pipeline is not None or threads < 2:  # the diffusion model paints one garment at a time
         return [textured(index) for index in range(len(garments))]
     with ThreadPoolExecutor(threads) as pool:
