@@ -8,6 +8,7 @@ The three-body acceptance test at full template resolution is marked slow.
 
 from __future__ import annotations
 
+import gc
 import json
 from dataclasses import replace
 
@@ -180,6 +181,20 @@ def test_relaxed_synthetic_garment_is_ready_and_settles_on_the_body():
     step = np.linalg.norm(np.diff(result.positions["hood"][report.settled_frame :], axis=0), axis=2)
     assert (100.0 * (step > 3e-4).mean(axis=1) <= 1.5).all()
     assert json.loads(json.dumps(report.to_dict()))["verdict"] == READY
+
+
+def test_drape_leaves_the_garbage_collector_as_it_found_it():
+    """The drape pauses Python's collector over Newton's set-up; a caller's choice survives it either way."""
+    g = hood()
+    cloth = Cloth(g.name, g.vertices, g.faces, fabric_named("cotton"))
+    was = gc.isenabled()
+    try:
+        for enabled in (False, True):
+            (gc.enable if enabled else gc.disable)()
+            drape(synthetic_body().vertices, synthetic_body().faces, [cloth], replace(SHORT, frames=15), progress=False)
+            assert gc.isenabled() is enabled
+    finally:
+        (gc.enable if was else gc.disable)()
 
 
 @pytest.mark.skipif(not wp.is_cuda_available(), reason="needs a CUDA device")

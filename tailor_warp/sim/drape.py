@@ -34,11 +34,12 @@ gravity ramps up and the garment settles (``tailor_warp.sim.sew``).
 from __future__ import annotations
 
 import contextlib
+import gc
 import logging
 import sys
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -400,6 +401,25 @@ def _add_style3d_cloth(builder, cloth: Cloth, settings: DrapeSettings) -> None:
     )
 
 
+@contextlib.contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off inside the block, as it was after.
+
+    Newton sets a cloth model up through Python lists, millions of small objects that outlive the
+    collector's young generations, so with it on the set-up keeps starting full collections, each
+    walking the whole process heap: in a process holding torch, USD and Anny that was more than half
+    of the set-up's time (``benchmarks/README.md``). Nothing in the set-up makes cycles that must go
+    before it ends; they are collected once the block is left.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def _no_broad_phase(particle_q, particle_qd, dt: float) -> None:
     """Style3D's broad phase skipped: the contact candidates of the last detection stay in use."""
 
@@ -488,7 +508,7 @@ def drape(
     import newton
 
     started = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
+    with warnings.catch_warnings(record=True) as caught, _collector_paused():
         warnings.simplefilter("always")
         model, body_mesh = build_model(body_vertices, body_faces, cloths, settings, device)
         solver = _solver(model, settings, [len(c.vertices) for c in cloths])
