@@ -100,7 +100,8 @@ def measure(args: argparse.Namespace) -> list[dict]:
                 return executor
 
             result = run_batch(prompts, Path(scratch, "out"), workers=args.workers, job=job, executor=timed, progress=False)
-            job_seconds = [r["summary"]["job_seconds"] for r in read_manifest(Path(scratch, "out")).values() if r["status"] == "done"]
+            summaries = [r["summary"] for r in read_manifest(Path(scratch, "out")).values() if r["status"] == "done"]
+            job_seconds = [summary["job_seconds"] for summary in summaries]
         start = sum(start_seconds)
         overhead = ((result.seconds - start) * args.workers - sum(job_seconds)) / max(len(job_seconds), 1)
         rows.append({
@@ -108,6 +109,7 @@ def measure(args: argparse.Namespace) -> list[dict]:
             "workers": args.workers,
             "avatars": args.avatars,
             "done": len(result.done),
+            "ready": sum(bool(summary.get("ready")) for summary in summaries) if args.generate else None,
             "failed": len(result.failed),
             "first_failure": next(iter(result.failed.values()), None),  # the reason a row's figure is missing
             "job": "generate" if args.generate else f"idle {args.job_seconds:g} s",
