@@ -4,8 +4,8 @@
 #     bash benchmarks/gpu/pack.sh [--all]
 # (--all adds anny, usd-core, OpenImageIO, xatlas, roma and diffusers, which `run.sh generate` needs, and Ray
 # with the dependencies the device's Python lacks, for `run.sh batch`)
-# It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 55 MiB, so that one call
-# carries one with the project tree) and .dev/gpu (our wheel, the average body's pickle, and this
+# It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 45 MiB, so that one call
+# carries one with the project tree, about 11 MB, and .dev/gpu within the 64 MiB a call carries) and .dev/gpu (our wheel, the average body's pickle, and this
 # folder's scripts). Then, one device call right after another (the machine stays warm 30 s):
 #     k = 1 ... N-1:  carry [".dev/gpu-parts/part-k"]
 #                     mkdir -p .dev/recv && cp .dev/gpu-parts/part-k/* .dev/recv/
@@ -25,9 +25,9 @@ $py -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --imp
   ${1:+"anny==$(version anny)" "usd-core==$(version usd-core)" "OpenImageIO==$(version OpenImageIO)" "xatlas==$(version xatlas)" "roma==$(version roma)"} \
   ${1:+"diffusers==$(version diffusers)" "ray==$(version ray)" "click==$(version click)" "msgpack==$(version msgpack)" "protobuf==$(version protobuf)"} \
   ${1:+"jsonschema==$(version jsonschema)" "jsonschema-specifications==$(version jsonschema-specifications)" "referencing==$(version referencing)" "rpds-py==$(version rpds-py)" "attrs==$(version attrs)"}
-for w in .dev/gpu-parts/dl/*.whl; do split -b 50M -d -a 3 "$w" ".dev/gpu-parts/split/$(basename "$w")."; done
+for w in .dev/gpu-parts/dl/*.whl; do split -b 40M -d -a 3 "$w" ".dev/gpu-parts/split/$(basename "$w")."; done
 # first-fit decreasing: the fewest parts, so the fewest device calls
-python3 - .dev/gpu-parts $((55 * 1024 * 1024)) <<'PY'
+python3 - .dev/gpu-parts $((45 * 1024 * 1024)) <<'PY'
 import os, shutil, sys
 root, limit = sys.argv[1], int(sys.argv[2])
 pieces = sorted(os.listdir(f"{root}/split"), key=lambda f: -os.path.getsize(f"{root}/split/{f}"))
