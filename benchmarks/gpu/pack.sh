@@ -4,9 +4,9 @@
 #     bash benchmarks/gpu/pack.sh [--all]
 # (--all adds anny, usd-core, OpenImageIO, xatlas, roma and diffusers, which `run.sh generate` needs, and Ray
 # with the dependencies the device's Python lacks, for `run.sh batch`)
-# It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 45 MiB, so that one call
-# carries one with the project tree, about 11 MB, and .dev/gpu within the 64 MiB a call carries) and .dev/gpu (our wheel, the average body's pickle, and this
-# folder's scripts). Then, one device call right after another (the machine stays warm 30 s):
+# It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 45 MiB: one part, the project
+# tree, about 11 MB, and .dev/gpu fit the 64 MiB one call carries) and .dev/gpu (our wheel, the
+# average body's pickle, and this folder's scripts). Then, one device call right after another (the machine stays warm 30 s):
 #     k = 1 ... N-1:  carry [".dev/gpu-parts/part-k"]
 #                     mkdir -p .dev/recv && cp .dev/gpu-parts/part-k/* .dev/recv/
 #     last:           carry [".dev/gpu-parts/part-N", ".dev/gpu"]
