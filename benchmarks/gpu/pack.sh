@@ -6,7 +6,8 @@
 # with the dependencies the device's Python lacks, for `run.sh batch`)
 # It writes .dev/gpu-parts/part-1 ... part-N (wheel pieces of at most 45 MiB: one part, the project
 # tree, about 11 MB, and .dev/gpu fit the 64 MiB one call carries) and .dev/gpu (our wheel, the
-# average body's pickle, and this folder's scripts). Then, one device call right after another (the machine stays warm 30 s):
+# average body's pickle, and this folder's scripts). Then, one device call right after another (the
+# machine stays warm 30 s):
 #     k = 1 ... N-1:  carry [".dev/gpu-parts/part-k"]
 #                     mkdir -p .dev/recv && cp .dev/gpu-parts/part-k/* .dev/recv/
 #     last:           carry [".dev/gpu-parts/part-N", ".dev/gpu"]
