@@ -51,6 +51,7 @@ GARMENT_PALETTE = ((0.25, 0.38, 0.62), (0.30, 0.30, 0.34), (0.62, 0.28, 0.24), (
 BACKGROUND = (0.93, 0.93, 0.95)  # light grey, so white garments still read against it
 _MARGIN = 0.05  # fraction of the framed extent left empty on each side
 _CREASE_DEGREES = 35.0  # faces meeting at a sharper angle than this are not smoothed together
+SUPERSAMPLE = 2  # rays per pixel along each axis, averaged: smooth silhouettes at 4x the rays
 
 
 @dataclass
@@ -190,7 +191,7 @@ def render_view(
     width: int = 512,
     height: int = 768,
     device: str | None = None,
-    supersample: int = 2,
+    supersample: int = SUPERSAMPLE,
     strands: list | None = None,
 ) -> np.ndarray:
     """(height, width, 3) uint8 image of ``meshes`` seen from ``view``, framed on their bounds.
@@ -252,12 +253,12 @@ def render_previews(
 
     Returns the written paths, the contact sheet last. Every file is written atomically. The views'
     rays and strands are Warp work on this thread (a CUDA device's current stream is process state:
-    :mod:`tailor_warp.devices`); their shading, whole-array numpy that releases the
-    GIL, runs in ``threads`` threads at once (default: one per view, up to the CPU count).
+    :mod:`tailor_warp.devices`); their shading, whole-array numpy that releases the GIL, runs in
+    ``threads`` threads at once (default: one per view, up to the CPU count).
     """
     out_dir = ensure_writable_dir(Path(out_dir))
     threads = min(len(views), os.cpu_count() or 1) if threads is None else threads
-    casts = [_cast_view(meshes, view, width, height, device, 2, strands) for view in views]
+    casts = [_cast_view(meshes, view, width, height, device, SUPERSAMPLE, strands) for view in views]
     with ThreadPoolExecutor(max(threads, 1)) as pool:
         shaded = list(pool.map(lambda cast: shade(meshes, cast.hits, cast.camera), casts))
     images = [_finished(image, cast, device, strands) for image, cast in zip(shaded, casts)]
