@@ -153,10 +153,9 @@ def texture_garments(specs: list, garments: list[Garment], seed: int = 0, backen
                      threads: int | None = None) -> list[TexturedGarment]:
     """Texture every garment as its spec asks (``designs`` override the specs' own), in order.
 
-    The procedural backend rasterises every garment's texels on this thread (the device work: one
-    Warp thread on CUDA, :mod:`tailor_warp.devices`), then paints the maps in ``threads``
-    threads at once (default: one per garment, up to the CPU count): whole-array numpy, which releases
-    the GIL.
+    The procedural backend rasterises every garment's texels on this thread (the device work, kept
+    on one thread: :mod:`tailor_warp.devices` says why), then paints the maps in ``threads`` threads
+    at once (default: one per garment, up to the CPU count): whole-array numpy, which releases the GIL.
 
     ``size`` is the texture side (default: at least :data:`MIN_TEXELS_PER_CM` on each garment).
 
