@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from tailor_warp.arap import arap_uv
-from tailor_warp.mesh import triangle_strain
+from tailor_warp.mesh import principal_stretches
 from tailor_warp.sewing import garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.types import Garment
 
@@ -34,7 +34,10 @@ class FlattenReport:
 
     ``area_change`` is each panel's area against the previous pattern (new / old - 1);
     ``seam_mismatch_*`` are |side a - side b| over the sewn edges [m]; ``strain_*`` is the fitted
-    mesh's largest principal stretch - 1 against the new pattern, per triangle.
+    mesh's largest principal stretch - 1 against the new pattern, per triangle, and
+    ``compression_p95`` how far its least principal stretch falls below 1 (0 where it does not):
+    where the new pattern is larger than the shape it was flattened from, as ARAP leaves it at a
+    free edge such as a waistband.
     """
 
     area_change: dict[str, float]
@@ -42,6 +45,7 @@ class FlattenReport:
     seam_mismatch_total: float
     strain_p95: float
     strain_peak: float
+    compression_p95: float
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -54,11 +58,16 @@ def vertex_of_uv(faces: np.ndarray, uv_faces: np.ndarray, n_uv: int) -> np.ndarr
     return out
 
 
+def pattern_stretches(vertices: np.ndarray, faces: np.ndarray, uv_faces: np.ndarray, pattern_uv: np.ndarray) -> np.ndarray:
+    """The principal stretches (F, 2), largest first, of each 3D triangle against its flat pattern triangle."""
+    uv_faces = np.asarray(uv_faces)
+    deformed = np.asarray(vertices, dtype=np.float64)[vertex_of_uv(faces, uv_faces, len(pattern_uv))]
+    return principal_stretches(np.asarray(pattern_uv, dtype=np.float64)[uv_faces], deformed[uv_faces])
+
+
 def pattern_strain(vertices: np.ndarray, faces: np.ndarray, uv_faces: np.ndarray, pattern_uv: np.ndarray) -> np.ndarray:
     """Largest principal stretch - 1 (F,) of each 3D triangle against its flat pattern triangle."""
-    rest = np.column_stack([np.asarray(pattern_uv, dtype=np.float64), np.zeros(len(pattern_uv))])
-    deformed = np.asarray(vertices, dtype=np.float64)[vertex_of_uv(faces, uv_faces, len(pattern_uv))]
-    return triangle_strain(rest, deformed, np.asarray(uv_faces))
+    return pattern_stretches(vertices, faces, uv_faces, pattern_uv)[:, 0] - 1.0
 
 
 def _panel_areas(pattern_uv: np.ndarray, uv_faces: np.ndarray, panel_of_face: np.ndarray, n_panels: int) -> np.ndarray:
@@ -133,7 +142,8 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
             fixed_uv.append(_redrawn_outline(free[ring], target, sewn))
         fixed_idx = np.array(fixed, dtype=np.int64)
         new[used] = arap_uv(pts, faces, fixed_idx, np.concatenate(fixed_uv), free, ARAP_ITERATIONS)
-    strain = pattern_strain(garment.vertices, garment.faces, garment.uv_faces, new)
+    stretches = pattern_stretches(garment.vertices, garment.faces, garment.uv_faces, new)
+    strain = stretches[:, 0] - 1.0
     reference = old if template is None else np.asarray(template, dtype=np.float64)
     before = _panel_areas(reference, garment.uv_faces, garment.panel_of_face, len(garment.panels))
     after = _panel_areas(new, garment.uv_faces, garment.panel_of_face, len(garment.panels))
@@ -144,8 +154,9 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
         seam_mismatch_total=float(mismatch.sum()),
         strain_p95=float(np.percentile(strain, 95)),
         strain_peak=float(strain.max()),
+        compression_p95=float(np.percentile(np.maximum(1.0 - stretches[:, 1], 0.0), 95)),
     )
     return new, report
 
 
-__all__ = ["ARAP_ITERATIONS", "FlattenReport", "flattened_pattern", "pattern_strain", "vertex_of_uv"]
+__all__ = ["ARAP_ITERATIONS", "FlattenReport", "flattened_pattern", "pattern_strain", "pattern_stretches", "vertex_of_uv"]

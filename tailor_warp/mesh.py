@@ -35,17 +35,18 @@ def edge_face_pairs(faces: np.ndarray) -> np.ndarray:
     return np.concatenate(blocks)[keep].astype(np.int32)
 
 
-def triangle_strain(rest: np.ndarray, deformed: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Largest principal stretch minus one (F,) of each triangle of ``deformed`` against ``rest`` (both (V, 3))."""
-    return corner_strain(np.asarray(rest, dtype=np.float64)[faces], np.asarray(deformed, dtype=np.float64)[faces])
-
-
 def corner_strain(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.ndarray:
-    """Largest principal stretch minus one (F,) of each triangle, from its deformation gradient.
+    """Largest principal stretch minus one (F,) of each triangle (see :func:`principal_stretches`)."""
+    return principal_stretches(rest_corners, deformed_corners)[:, 0] - 1.0
+
+
+def principal_stretches(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.ndarray:
+    """The two principal stretches (F, 2) of each triangle, largest first, from its deformation gradient.
 
     ``rest_corners`` is (F, 3, 2) (a pattern) or (F, 3, 3), ``deformed_corners`` (F, 3, 3). Each
     rest triangle gets a 2D orthonormal frame; ``F = [d1 d2] Dm^-1`` maps it onto the deformed
-    edges (3 x 2), and its largest singular value is the stretch along the most stretched direction.
+    edges (3 x 2), and its singular values are the stretches along the most and the least
+    stretched directions (below 1: compressed, where cloth buckles or pushes away from the body).
     """
     r = np.asarray(rest_corners, dtype=np.float64)
     if r.shape[-1] == 2:
@@ -59,7 +60,7 @@ def corner_strain(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.
                    np.stack([np.einsum("ij,ij->i", e1, w), np.einsum("ij,ij->i", e2, w)], -1)], 1)  # (F, 2, 2)
     ds = np.stack([d[:, 1] - d[:, 0], d[:, 2] - d[:, 0]], axis=-1)  # (F, 3, 2)
     deformation = ds @ np.linalg.inv(dm)
-    return np.linalg.svd(deformation, compute_uv=False)[:, 0] - 1.0
+    return np.linalg.svd(deformation, compute_uv=False)
 
 
 def grain_strain(pattern_corners: np.ndarray, deformed_corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -19,7 +19,7 @@ import warp as wp
 
 from tailor_warp.bench.sim import capsule_surface
 from tailor_warp.errors import InvalidParameterError
-from tailor_warp.mesh import grain_strain, triangle_strain
+from tailor_warp.mesh import grain_strain, principal_stretches
 from tailor_warp.sim import FABRICS, READY, DrapeSettings, fabric_named, simcheck
 from tailor_warp.sim.drape import Cloth, drape
 from tailor_warp.sim.fabrics import POISSON_RATIO, newton_cloth_params
@@ -73,7 +73,7 @@ def test_fabric_presets_are_physical_and_map_to_the_isotropic_modulus():
 
 # --- measures against independent references -----------------------------------------------------
 
-def test_triangle_strain_is_the_stretch_of_a_known_deformation():
+def test_principal_stretches_are_those_of_a_known_deformation():
     rng = np.random.default_rng(0)
     xy = rng.uniform(0, 0.5, size=(60, 2))
     from scipy.spatial import Delaunay
@@ -81,10 +81,10 @@ def test_triangle_strain_is_the_stretch_of_a_known_deformation():
     f = Delaunay(xy).simplices.astype(np.int32)
     v = np.column_stack([xy, np.zeros(len(xy))])
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    assert np.allclose(triangle_strain(v, v @ q.T + 0.3, f), 0.0, atol=1e-9)  # rigid motion: no strain
-    # a uniform in-plane deformation diag(1.2, 0.9) stretches every triangle by 1.2 at most
+    assert np.allclose(principal_stretches(v[f], (v @ q.T + 0.3)[f]), 1.0, atol=1e-9)  # rigid motion: no strain
+    # a uniform in-plane deformation diag(1.2, 0.9) stretches every triangle by 1.2 at most and 0.9 at least
     deformed = (v * np.array([1.2, 0.9, 1.0])) @ q.T
-    assert np.allclose(triangle_strain(v, deformed, f), 0.2, atol=1e-9)
+    assert np.allclose(principal_stretches(v[f], deformed[f]), [1.2, 0.9], atol=1e-9)
     # against the edge lengths: no edge of a triangle can stretch more than its largest stretch
     edges = np.linalg.norm(deformed[f] - np.roll(deformed[f], 1, 1), axis=2) / np.linalg.norm(v[f] - np.roll(v[f], 1, 1), axis=2)
     assert (edges <= 1.2 + 1e-9).all()
@@ -92,7 +92,7 @@ def test_triangle_strain_is_the_stretch_of_a_known_deformation():
 
 def test_grain_strain_tells_shear_from_stretch():
     """Known deformations of a pattern patch: a simple shear by angle g leaves the length of the
-    weft, while its largest principal stretch is the analytic sqrt(1 + t^2 / 4) + t / 2
+    weft, while its principal stretches are the analytic sqrt(1 + t^2 / 4) +- t / 2
     (t = tan g); a stretch along the grain shows as grain stretch alone."""
     from scipy.spatial import Delaunay
 
@@ -105,7 +105,8 @@ def test_grain_strain_tells_shear_from_stretch():
     sheared = np.column_stack([uv[:, 0] + np.tan(angle) * uv[:, 1], uv[:, 1], np.zeros(len(uv))]) @ q.T
     weft, grain, shear = grain_strain(uv[f], sheared[f])
     t = np.tan(angle)
-    np.testing.assert_allclose(triangle_strain(flat, sheared, f), np.sqrt(1 + t * t / 4) + t / 2 - 1, atol=1e-9)
+    np.testing.assert_allclose(principal_stretches(flat[f], sheared[f]), np.broadcast_to(
+        [np.sqrt(1 + t * t / 4) + t / 2, np.sqrt(1 + t * t / 4) - t / 2], (len(f), 2)), atol=1e-9)
     np.testing.assert_allclose(weft, 0.0, atol=1e-9)  # x' = x: the weft keeps its length
     np.testing.assert_allclose(grain, 1 / np.cos(angle) - 1, atol=1e-9)  # the grain leans over by the angle
     np.testing.assert_allclose(shear, 4.0, atol=1e-9)

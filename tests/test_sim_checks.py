@@ -113,6 +113,18 @@ def test_pattern_fifteen_percent_too_small_fails_peak_and_p95_strain():
     assert metrics["weft_stretch_p95"] == pytest.approx(1 / 0.85 - 1, rel=1e-4)
     assert metrics["grain_stretch_p95"] == pytest.approx(1 / 0.85 - 1, rel=1e-4)
     assert metrics["shear_p95_deg"] == pytest.approx(0.0, abs=0.01)
+    assert metrics["compression_p95"] == pytest.approx(0.0, abs=1e-4)  # stretched both ways: nothing compressed
+
+
+def test_pattern_ten_percent_too_large_is_compression_not_strain():
+    """A garment smaller than its pattern is compressed (it would buckle or push off the body):
+    no stretch for the strain checks, and the report's compression is 1 - 1 / 1.1."""
+    v, f = hood()
+    checks = checks_of(still(v), f, rest=1.1 * grain_frames(v, f))
+    assert "strain_p95" not in failed(checks) and checks["strain_p95"].value == pytest.approx(1 / 1.1 - 1, rel=1e-4)
+    _, metrics, _ = drape_checks(still(v), f, 1.1 * grain_frames(v, f), np.zeros(FRAMES), np.zeros(FRAMES), np.full(len(v), 0.01),
+                                 BODY_V, BODY_F, capsule_sdf, DEFAULT_THRESHOLDS, DrapeTiming(SETTLED, RAMP))
+    assert metrics["compression_p95"] == pytest.approx(1 - 1 / 1.1, rel=1e-4)
 
 
 def test_drift_mean_and_max():

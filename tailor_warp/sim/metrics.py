@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from tailor_warp.mesh import corner_strain, grain_strain
+from tailor_warp.mesh import grain_strain, principal_stretches
 from tailor_warp.sim.intersections import body_crossings, self_intersections
 from tailor_warp.sim.report import Check
 from tailor_warp.sim.thresholds import Thresholds
@@ -96,7 +96,8 @@ def drape_checks(
     energy = kinetic_energy[window.start:] if window.start < len(kinetic_energy) else kinetic_energy[-1:]
     energy_per_kg = float(energy.max() / max(masses.sum(), 1e-12))
     depth = -body_sdf(final)
-    strain = corner_strain(rest_corners, final[faces])
+    stretches = principal_stretches(rest_corners, final[faces])
+    strain = stretches[:, 0] - 1.0
     moved = np.linalg.norm(final - start, axis=1)
     crossings = (body_crossings(final, faces, body_vertices, body_faces, device)
                  + body_crossings(body_vertices, body_faces, final, faces, device))
@@ -121,6 +122,9 @@ def drape_checks(
     metrics.update(
         vertices_inside_body=int(np.count_nonzero(depth > 0.0)),
         strain_mean=float(strain.mean()),
+        # the checks count stretch; compression (how far the least principal stretch falls below 1)
+        # is where the pattern is larger than the garment: a band compressed so sits loose
+        compression_p95=float(np.percentile(np.maximum(1.0 - stretches[:, 1], 0.0), 95)),
         kinetic_energy_peak=float(kinetic_energy.max()),
     )
     if pattern_axes:  # what strain_p95 is made of: stretch along the weft and the grain, and shear
