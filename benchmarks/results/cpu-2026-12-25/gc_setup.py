@@ -2,13 +2,15 @@
 collector on and off, alternating, in a process holding torch, USD and Anny (as generate's does).
 Run from the checkout root: .venv/bin/python benchmarks/results/cpu-2026-12-25/gc_setup.py
 """
-import gc, sys, time
-import numpy as np
+import gc
+import time
+
 import torch  # noqa: F401  (a realistic heap)
 from pxr import Usd  # noqa: F401
+
 from tailor_warp.body import build_body
 from tailor_warp.garments import build_garment
-from tailor_warp.sim.drape import Cloth, DrapeSettings, build_model, _solver
+from tailor_warp.sim.drape import Cloth, DrapeSettings, _solver, build_model
 from tailor_warp.sim.simcheck import garment_fabric, garment_pattern
 
 body = build_body()

@@ -6,6 +6,7 @@ Usage, on a pickle written by waistband_stages.py:
 import dataclasses
 import pickle
 import sys
+from pathlib import Path
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -27,7 +28,8 @@ def band_pattern_length(g) -> float:
 
 def slit(g, path):
     """uv points of ``path`` (top ... apex) split: faces left of the path get new uv points (apex kept)."""
-    uvf = np.asarray(g.uv_faces).copy(); P = np.asarray(g.pattern_uv); pat = P.copy(); uv = np.asarray(g.uv)
+    uvf = np.asarray(g.uv_faces).copy()
+    P, uv = np.asarray(g.pattern_uv), np.asarray(g.uv)
     new_p, new_u = [], []
     path = list(path)
     d = P[path[-1]] - P[path[0]]
@@ -61,15 +63,17 @@ def dart_paths(g, depth, fractions=(0.25, 0.75)):
             goal = P[t] + [0.0, -depth]
             interior = np.setdiff1d(pts, top)
             a = interior[np.argmin(np.linalg.norm(P[interior] - goal, axis=1))]
-            dist, pred = dijkstra(A, indices=t, return_predecessors=True)
+            _, pred = dijkstra(A, indices=t, return_predecessors=True)
             path = [a]
             while path[-1] != t:
                 path.append(pred[path[-1]])
             paths.append(path[::-1])
     return paths
 
+
 if __name__ == "__main__":
-    g = pickle.load(open(sys.argv[1], "rb")); depth = float(sys.argv[2])
+    g = pickle.loads(Path(sys.argv[1]).read_bytes())
+    depth = float(sys.argv[2])
     for p in dart_paths(g, depth):
         g = slit(g, p)
     band3d = sum(np.linalg.norm(np.roll(g.vertices[l], -1, 0) - g.vertices[l], axis=1).sum() for l in g.boundaries["waist"])

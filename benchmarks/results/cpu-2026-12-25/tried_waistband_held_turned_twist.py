@@ -1,15 +1,23 @@
-import sys, pickle, warnings; warnings.filterwarnings("ignore")
+"""The signed motion of a settled garment re-draped for FRAMES frames, per 10 cm of height: mean displacement
+(x, y, z) and mean twist about the vertical axis. Usage: python tried_waistband_held_turned_twist.py PICKLE FRAMES"""
+import pickle
+import sys
+import warnings
+from pathlib import Path
+
 import numpy as np
+
 from tailor_warp.body import build_body
-from tailor_warp.spec import BodySpec
 from tailor_warp.sim import simcheck
 from tailor_warp.sim.drape import DrapeSettings
+from tailor_warp.spec import BodySpec
+
+warnings.filterwarnings("ignore")
 body = build_body(BodySpec())
-s = pickle.load(open(sys.argv[1], "rb"))
+s = pickle.loads(Path(sys.argv[1]).read_bytes())
 frames = int(sys.argv[2])
 res = simcheck(body, [s], settings=DrapeSettings(frames=frames, stop_when_settled=False, gravity_ramp_frames=0), device="cpu", progress=False)
 p = next(iter(res.positions.values())).astype(np.float64)
-np.save(sys.argv[1] + f".redrape{frames}.npy", p)
 a, b = p[0], p[-1]
 c = a[:, [0, 2]].mean(0)
 ang = np.arctan2(b[:, 2] - c[1], b[:, 0] - c[0]) - np.arctan2(a[:, 2] - c[1], a[:, 0] - c[0])
