@@ -35,11 +35,6 @@ def edge_face_pairs(faces: np.ndarray) -> np.ndarray:
     return np.concatenate(blocks)[keep].astype(np.int32)
 
 
-def corner_strain(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.ndarray:
-    """Largest principal stretch minus one (F,) of each triangle (see :func:`principal_stretches`)."""
-    return principal_stretches(rest_corners, deformed_corners)[:, 0] - 1.0
-
-
 def principal_stretches(rest_corners: np.ndarray, deformed_corners: np.ndarray) -> np.ndarray:
     """The two principal stretches (F, 2) of each triangle, largest first, from its deformation gradient.
 
@@ -69,7 +64,7 @@ def grain_strain(pattern_corners: np.ndarray, deformed_corners: np.ndarray) -> t
     ``deformed_corners`` (F, 3, 3).
 
     Woven cloth shears far more easily than it stretches, and the largest principal stretch of
-    :func:`corner_strain` counts a shear of angle g as about g / 2 of stretch; this tells them apart.
+    :func:`principal_stretches` counts a shear of angle g as about g / 2 of stretch; this tells them apart.
     """
     r = np.asarray(pattern_corners, dtype=np.float64)
     d = np.asarray(deformed_corners, dtype=np.float64)
