@@ -13,6 +13,7 @@ import scipy.sparse.linalg
 import warp as wp
 
 from tailor_warp.sim import fabric_named
+from tailor_warp.sim.coarse_solve import SUM_THREADS, _sum_by_garment
 from tailor_warp.sim.drape import GRAVITY, Cloth, DrapeSettings, _solver, build_model, drape
 
 
@@ -24,6 +25,27 @@ def sheet(count: int, spacing: float) -> Cloth:
     a, b, c, d = index[:-1, :-1].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel(), index[:-1, 1:].ravel()
     faces = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
     return Cloth("sheet", vertices, faces, fabric_named("cotton"), pattern=vertices[faces][:, :, :2].copy())
+
+
+DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
+
+
+@pytest.mark.parametrize("device", DEVICES)
+@pytest.mark.parametrize("counts", [(7,), (1, 5000, 3, 2500), (SUM_THREADS - 1, 2, SUM_THREADS + 5)])
+def test_garment_sums_match_numpy(device, counts):
+    """Vectors and 3 x 3 blocks summed per garment as numpy's unbuffered add does, whatever the garments'
+    sizes against the thread count (a garment smaller than a stride, one spanning many, one particle)."""
+    garment = np.repeat(np.arange(len(counts)), counts).astype(np.int32)
+    rng = np.random.default_rng(len(garment))
+    threads = min(len(garment), SUM_THREADS)
+    for dtype, shape in ((wp.vec3, (3,)), (wp.mat33, (3, 3))):
+        values = rng.normal(size=(len(garment), *shape)).astype(np.float32)
+        expected = np.zeros((len(counts), *shape))
+        np.add.at(expected, garment, values.astype(np.float64))
+        sums = wp.zeros(len(counts), dtype=dtype, device=device)
+        wp.launch(_sum_by_garment, threads, inputs=[wp.array(values, dtype=dtype, device=device),
+                                                    wp.array(garment, dtype=wp.int32, device=device), threads, sums], device=device)
+        np.testing.assert_allclose(sums.numpy(), expected, rtol=1e-4, atol=1e-3)
 
 
 # a one-triangle body 50 m below the sheet: nothing to touch

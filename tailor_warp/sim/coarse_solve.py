@@ -28,28 +28,53 @@ Warp kernel on fixed buffers: a captured CUDA graph replays it.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import warp as wp
 from newton._src.solvers.style3d.linear_solver import PcgSolver  # Newton exports no name for Style3D's PCG
 
+# threads of a garment sum (``_sum_by_garment``): each adds a few particles' values up, then into the garment's
+# slot once per run of one garment it met
+SUM_THREADS = 2048
+
 
 @wp.kernel
-def _coarse_blocks(diagonal: wp.array[float], off_diagonal_sum: wp.array[float], contact: wp.array[wp.mat33],
-                   garment: wp.array[wp.int32], blocks: wp.array[wp.mat33]):
+def _sum_by_garment(values: wp.array(dtype=Any), garment: wp.array[wp.int32], threads: int, sums: wp.array(dtype=Any)):
+    """``sums[g]`` += every ``values[i]`` of garment ``g``, for particles numbered garment by garment.
+
+    Thread ``t`` takes particles ``t, t + threads, ...``, which reach each garment in one run, and adds a
+    run's sum once: one atomic add a particle into the garments' few slots would serialise the whole
+    launch on those addresses on a GPU."""
     i = wp.tid()
-    wp.atomic_add(blocks, garment[i], (diagonal[i] + off_diagonal_sum[i]) * wp.identity(3, dtype=float) + contact[i])
+    n = values.shape[0]
+    if i >= n:
+        return
+    g = garment[i]
+    run = values[i]
+    i += threads
+    while i < n:
+        if garment[i] != g:
+            wp.atomic_add(sums, g, run)
+            g = garment[i]
+            run = values[i]
+        else:
+            run = run + values[i]
+        i += threads
+    wp.atomic_add(sums, g, run)
+
+
+@wp.kernel
+def _block_rows(diagonal: wp.array[float], off_diagonal_sum: wp.array[float], contact: wp.array[wp.mat33],
+                rows: wp.array[wp.mat33]):
+    i = wp.tid()
+    rows[i] = (diagonal[i] + off_diagonal_sum[i]) * wp.identity(3, dtype=float) + contact[i]
 
 
 @wp.kernel
 def _invert_blocks(blocks: wp.array[wp.mat33]):
     g = wp.tid()
     blocks[g] = wp.inverse(blocks[g])
-
-
-@wp.kernel
-def _restrict(r: wp.array[wp.vec3], garment: wp.array[wp.int32], coarse: wp.array[wp.vec3]):
-    i = wp.tid()
-    wp.atomic_add(coarse, garment[i], r[i])
 
 
 @wp.kernel
@@ -81,17 +106,23 @@ class TwoLevelPcg(PcgSolver):
         self.contact_hessian = solver.collision.contact_hessian_diags
         self.inverse_blocks = wp.zeros(garments, dtype=wp.mat33, device=self.device)
         self.coarse_r = wp.zeros(garments, dtype=wp.vec3, device=self.device)
+        self.block_rows = wp.zeros(len(garment), dtype=wp.mat33, device=self.device)
+        self.sum_threads = min(len(garment), SUM_THREADS)
+
+    def summed_by_garment(self, values: wp.array, sums: wp.array) -> None:
+        """``sums`` (zeroed here) of ``values`` (N,) over each garment's particles."""
+        sums.zero_()
+        wp.launch(_sum_by_garment, self.sum_threads, inputs=[values, self.garment, self.sum_threads, sums], device=self.device)
 
     def solve(self, A_non_diag, A_diag, x0, b, inv_M, x1, iterations, additional_multiplier=None):
-        self.inverse_blocks.zero_()
-        wp.launch(_coarse_blocks, self.dim, inputs=[A_diag, self.off_diagonal_sum, self.contact_hessian, self.garment,
-                                                     self.inverse_blocks], device=self.device)
+        wp.launch(_block_rows, self.dim, inputs=[A_diag, self.off_diagonal_sum, self.contact_hessian, self.block_rows],
+                  device=self.device)
+        self.summed_by_garment(self.block_rows, self.inverse_blocks)
         wp.launch(_invert_blocks, self.inverse_blocks.shape[0], inputs=[self.inverse_blocks], device=self.device)
         super().solve(A_non_diag, A_diag, x0, b, inv_M, x1, iterations, additional_multiplier)
 
     def step2_update_z(self, inv_M):
-        self.coarse_r.zero_()
-        wp.launch(_restrict, self.dim, inputs=[self.r, self.garment, self.coarse_r], device=self.device)
+        self.summed_by_garment(self.r, self.coarse_r)
         wp.launch(_jacobi_and_coarse, self.dim, inputs=[inv_M, self.r, self.garment, self.inverse_blocks, self.coarse_r, self.z],
                   device=self.device)
 
