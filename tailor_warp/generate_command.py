@@ -22,8 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--frames", type=int, help="simcheck frames at 60 fps (default: 120, i.e. 2 s; a verdict needs at least 55)")
     parser.add_argument("--device", help="cpu, cuda or cuda:N (default: CUDA when present)")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
-                        help="processes: on the CPU garments fitted side by side, simcheck's drape beside the texture, hair, "
-                             "layers and previews; on CUDA only the drape, in one helper (default: 2, or 1 on a one-core machine)")
+                        help="processes on the CPU: garments fitted side by side, simcheck's drape beside the hair, layers and "
+                             "previews (default: 2, or 1 on a one-core machine; ignored on CUDA)")
     parser.add_argument("--fit-one-by-one", action="store_true",
                         help="on CUDA, fit the garments one after another instead of together in one CUDA graph")
     parser.add_argument("--cache", metavar="DIR", help="stage cache folder (default: $TAILOR_CACHE_DIR or ~/.cache/tailor-warp)")

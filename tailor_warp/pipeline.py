@@ -11,13 +11,10 @@ beside the first, and simcheck's drape beside the texture, the hair, the layers 
 (only the drape layer and the verdict wait for it). While helpers run, torch keeps to one thread
 in each process: idle OpenMP threads spin, and on a machine with a core a process they would
 take the other process's core. A helper writes its stage entry into the cache like the
-pipeline itself, so the results are the ones a single process computes. On CUDA one helper at
-most, for simcheck's drape alone: the GPU is idle most of a drape (its host code sets each pass
-up), so a second process drapes beside the texture, hair, layers and previews, while the garments'
-builds and fits stay in this process, where the fits iterate together
-(``GenerateSettings.fit_together``) and no helper start (imports, a CUDA context, the modules
-loaded) holds them up. The texture stage's garments and the previews' views are drawn in threads,
-on the cores the helpers leave this process.
+pipeline itself, so the results are the ones a single process computes. On CUDA there are no
+helpers; the garments' fits iterate together instead (``GenerateSettings.fit_together``). The
+texture stage's garments and the previews' views are drawn in threads, on the cores the helpers
+leave this process.
 
 The output folder is written whole into a temporary folder beside it and renamed into place, so a
 failed run leaves the previous avatar (if any) untouched and never a half-written one.
@@ -83,8 +80,8 @@ class GenerateSettings:
     previews: bool = True
     progress: bool = True
     layer_format: str = "usdc"  # the layers with bulk data as crate (usdc) or text (usda); the root is always text
-    # processes: the pipeline's own and jobs - 1 helpers on the CPU, one at most on CUDA (see the
-    # module docstring)
+    # processes on the CPU: the pipeline's own and jobs - 1 helpers (see the module docstring);
+    # ignored on CUDA, where the stages are short and one process keeps the GPU
     jobs: int = 1
     # on CUDA, the garments not yet cached are fitted together (tailor_warp.fit.fit_garments): one
     # CUDA graph runs every garment's iteration; the measure guidance only, ISM keeps one model at a time
@@ -221,7 +218,7 @@ def _cache_entry(cache_dir: Path, entry_name: str, key: dict, compute: Callable[
 
 
 class _Helpers:
-    """``jobs - 1`` spawned processes (one at most on CUDA) that compute stage entries beside the pipeline.
+    """``jobs - 1`` spawned processes (none on CUDA) that compute stage entries beside the pipeline.
 
     :meth:`start` spawns them and has them import the stages' packages while the body is built.
     ``settings`` is what the helpers' computations run with: without progress bars, which would
@@ -231,9 +228,7 @@ class _Helpers:
     def __init__(self, settings: GenerateSettings):
         from tailor_warp.devices import resolve_device
 
-        on_cpu = resolve_device(settings.device) == "cpu"
-        self.workers = settings.jobs - 1 if on_cpu else min(settings.jobs - 1, 1)
-        self.shares_fits = on_cpu  # on CUDA the helper takes simcheck alone (the module docstring says why)
+        self.workers = settings.jobs - 1 if resolve_device(settings.device) == "cpu" else 0
         self.settings = dataclasses.replace(settings, progress=False) if self.workers else settings
         self._pool: ProcessPoolExecutor | None = None
         self._submitted: list[Future] = []
@@ -256,10 +251,7 @@ class _Helpers:
 
     def cached_all(self, cache_dir: Path, entries: list[tuple[str, dict, Callable[[], Any]]], settings: GenerateSettings,
                    hits: dict[str, bool]) -> list[Any]:
-        """``_cached`` of every ``(entry_name, key, compute)``: the first here, the others by the helpers
-        meanwhile (on the CPU; on CUDA all here)."""
-        if not self.shares_fits:
-            return [_cached(cache_dir, *entry, settings, hits) for entry in entries]
+        """``_cached`` of every ``(entry_name, key, compute)``: the first here, the others by the helpers meanwhile."""
         later = [self.cached_later(cache_dir, *entry, settings, hits) for entry in entries[1:]]
         with self.one_torch_thread():
             first = [_cached(cache_dir, *entries[0], settings, hits)] if entries else []

@@ -15,9 +15,6 @@ others are what a batch worker pays per avatar, since a worker process serves ma
 first avatar's figures keep their keys; the others' means are the ``warm_`` keys, and
 ``warm_avatars_per_hour`` is their rate.
 
-``--jobs`` is generate's (the default is ``tailor generate``'s): on the CPU helper processes fit
-garments and drape simcheck beside the rest, on CUDA one helper drapes simcheck.
-
 ``--profile`` generates one more avatar under torch's profiler (``tailor_warp.gpu_busy``) and
 reports, for it and for each stage, the share of wall time the GPU was busy: what a stage has
 left to gain on the device, against what its host code costs. The profiler slows launches, so
@@ -43,8 +40,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--samples", type=int, help="fit samples per iteration (default: generate's)")
     parser.add_argument("--frames", type=int, help="simcheck frames at most (default: generate's)")
     parser.add_argument("--device", help="cpu, cuda or cuda:N")
-    parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
-                        help="processes, as tailor generate's --jobs (default: 2, or 1 on a one-core machine)")
     parser.add_argument("--fit-one-by-one", action="store_true", help="on CUDA, fit the garments one after another, not together")
     parser.add_argument("--seed", type=int, default=0, help="the first avatar's seed (default 0)")
     parser.add_argument("--avatars", type=int, default=1,
@@ -75,7 +70,6 @@ def measure(args: argparse.Namespace) -> dict:
         "cpu_seconds_total": round(first["cpu_seconds"], 2),
         "avatars_per_hour": round(3600.0 / first["seconds"], 1),
         # what _fit_entries does with a fresh cache and the measure guidance: together on CUDA, two garments or more
-        "jobs": args.jobs,
         "fit_together": not args.fit_one_by_one and resolve_device(args.device).startswith("cuda") and len(first["summary"]["fit"]) > 1,
         **{f"seconds_{stage}": s for stage, s in first["summary"]["seconds"].items()},
     }
@@ -110,7 +104,7 @@ def _one_avatar(args: argparse.Namespace, seed: int) -> dict:
     with tempfile.TemporaryDirectory(prefix="tailor-bench-") as scratch:
         settings = GenerateSettings(fit_iterations=args.iters, fit_samples=args.samples, sim_frames=args.frames,
                                     device=args.device, cache_dir=os.path.join(scratch, "cache"), progress=False,
-                                    fit_together=not args.fit_one_by_one, jobs=args.jobs)
+                                    fit_together=not args.fit_one_by_one)
         started, started_cpu = time.perf_counter(), time.process_time()
         summary = generate(args.prompt, os.path.join(scratch, "avatar"), seed=seed, settings=settings)
         seconds, cpu = time.perf_counter() - started, time.process_time() - started_cpu
