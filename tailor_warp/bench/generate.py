@@ -62,6 +62,7 @@ def measure(args: argparse.Namespace) -> dict:
         "prompt": first["summary"]["prompt"],
         "garments": len(first["summary"]["fit"]),
         "ready": first["summary"]["ready"],
+        "failures": _failures(first["summary"]),
         "device": first["summary"]["simcheck"]["device"],
         "fit_iterations": first["fit"].get("iterations"),
         "fit_samples": first["fit"].get("samples"),
@@ -79,6 +80,7 @@ def measure(args: argparse.Namespace) -> dict:
         row.update({
             "warm_avatars": len(warm),
             "warm_ready": [r["summary"]["ready"] for r in warm],
+            "warm_failures": [_failures(r["summary"]) for r in warm],
             "warm_seconds_total": round(total, 2),
             "warm_cpu_seconds_total": round(sum(r["cpu_seconds"] for r in warm) / len(warm), 2),
             "warm_avatars_per_hour": round(3600.0 / total, 1),
@@ -95,6 +97,11 @@ def measure(args: argparse.Namespace) -> dict:
                           "gpu_busy_share": round(busy / profiled["seconds"], 4), "stages": trace[0].span_rows()}
     row.update(peak_rss_mb=round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024), load_average_1min=os.getloadavg()[0])
     return row
+
+
+def _failures(summary: dict) -> list[str]:
+    """Why an avatar is NOT READY (its simcheck failures and fit failures); empty when READY."""
+    return list(summary["simcheck"]["failures"]) + list(summary["fit_failures"])
 
 
 def _one_avatar(args: argparse.Namespace, seed: int) -> dict:
