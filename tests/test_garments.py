@@ -215,6 +215,47 @@ def test_bottoms_are_cut_to_the_body_at_the_waist_and_seat(template, bodies):
         assert 2.0 * sum(widths) == pytest.approx(_tape_measure(body, hip_y) + params["ease"], abs=0.015)
 
 
+def test_a_gored_skirt_shares_the_girth_equally_and_sews_seams_of_one_length(bodies):
+    """A straight skirt in ``gores`` panels: as many around the body, each as wide as its share of the
+    girth at the hip (a fold panel's half pattern half of it) and all together the 2-gore cut's girth,
+    both sides of every seam one length;
+    and flattened again from the built shape, more gores strain less (a flat panel shears over the
+    hips' double curvature in proportion to its width). Widths from the outlines at the hip level."""
+    from tailor_warp.flatten import flattened_pattern
+    from tailor_warp.garments import build_garment, designs
+    from tailor_warp.garments.placement import horizontal_extent
+    from tailor_warp.garments.sizing import body_sizes
+    from tailor_warp.template_library import find_template
+
+    body, info = bodies["average"], find_template("skirt_pencil", ())
+    sizes = body_sizes(body)
+    strain, girth = {}, {}
+    for gores in (2, 4, 8):
+        params = designs.checked_design("skirt_pencil", info.design, {"gores": gores})
+        pattern = designs.FAMILIES["skirt"](sizes, "skirt_pencil", "lower", params)
+        folds = [p for p in pattern.panels if p.fold is not None]
+        assert len(folds) == 2 and len(folds) + 2 * (len(pattern.panels) - len(folds)) == gores
+        hip_y = min(sizes.heights["hip"], sizes.heights["waist"] - params["rise_drop"] - 0.06)
+        widths = {}
+        for p in pattern.panels:
+            outline = np.vstack([e.dense()[:-1] for e in p.edges])
+            lo, hi = horizontal_extent(outline, np.array([hip_y]))
+            widths[p.name] = float(hi[0] - lo[0]) * (2.0 if p.fold is not None else 1.0)
+        np.testing.assert_allclose(list(widths.values()), widths["front"], rtol=1e-9)
+        girth[gores] = sum(widths[p.name] * (1.0 if p.fold is not None else 2.0) for p in pattern.panels)  # one-sided: both sides
+        for seam in pattern.seams:
+            a, b = pattern.panel(seam.a[0]).edge(seam.a[1]), pattern.panel(seam.b[0]).edge(seam.b[1])
+            assert a.length() == pytest.approx(b.length(), rel=1e-9)
+        _, report = flattened_pattern(build_garment("skirt_pencil", body, {"gores": gores}))
+        strain[gores] = report.strain_p95
+    assert girth[4] == pytest.approx(girth[2], rel=1e-9) and girth[8] == pytest.approx(girth[2], rel=1e-9)  # one cut, more seams
+    assert strain[8] < strain[4] < strain[2] and strain[8] < 0.5 * strain[2], strain
+    with pytest.raises(InvalidParameterError, match="gores=3.0 is not an even whole number"):
+        build_garment("skirt_pencil", body, {"gores": 3})
+    with pytest.raises(InvalidParameterError, match="unknown design parameter of skirt_aline 'gores'"):
+        build_garment("skirt_aline", body, {"gores": 4})  # a flared skirt is cut as cone pieces
+
+
 # ----------------------------------------------------------------------------- design parameters
 
 def _loop_height(garment, label: str) -> float:

@@ -3,7 +3,7 @@
 Three families share their pieces: *tops* (a bodice front and back, optional sleeves, a length
 that runs from the hip down to the floor, so dresses are long tops), *trousers* (a front and a
 back panel per leg, joined at the crotch) and *skirts* (a front and a back panel flaring from the
-waist). A jumpsuit is a sleeveless top sewn to trousers at the waist.
+waist, or a straight skirt in gores). A jumpsuit is a sleeveless top sewn to trousers at the waist.
 
 Every design parameter has a default in ``templates/manifest.json``; numbers are meters unless
 named otherwise. Lengths are named levels of the body (``hip``, ``knee``, ``ankle``...) so one
@@ -261,10 +261,12 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
 
 
 def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
-    """A front and a back panel cut on the fold, from the waist to the hem, flared by ``flare``.
+    """A skirt from the waist to the hem, flared by ``flare``.
 
     A flared skirt (``flare`` from ``CONE_FLARE``) is cut as pieces of an annulus, which hang as a
-    cone from the waist; a straighter one follows the hips and narrows or widens to the hem.
+    cone from the waist: a front and a back panel cut on the fold. A straighter one follows the
+    hips and narrows or widens to the hem, cut in ``gores`` (a design parameter, default 2: a front
+    and a back) equal panels around the body (:func:`_gored_skirt`).
     """
     h, g = sizes.heights, sizes.girths
     ease = design["ease"]
@@ -279,26 +281,51 @@ def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
         return _flared_skirt(name, category, design, top_y, hem_y, hip_y, waist, hip)
     # a narrow hem still has to pass around both legs
     hem = max(hip * design["flare"], 2.0 * g["knee"] + 0.12)
-    levels = np.array([hem_y, hip_y, top_y])
-    girths = np.array([hem, hip, waist])
+    gores = design.get("gores", 2.0)
+    if gores != int(gores) or int(gores) % 2:
+        raise InvalidParameterError(f"design parameter {name}.gores={gores!r} is not an even whole number: expected 2 (a front and "
+                                    "a back), 4, 6, 8 ... panels around the body")
+    return _gored_skirt(name, category, design, int(gores), np.array([hem_y, hip_y, top_y]), np.array([hem, hip, waist]))
 
-    def half() -> list[Edge]:
-        w_top, w_hip, w_hem = waist / 4, hip / 4, hem / 4
+
+def _gored_skirt(name: str, category: str, design: dict, gores: int, levels: np.ndarray, girths: np.ndarray) -> Pattern:
+    """``gores`` equal panels around the body, one centred at the front and one at the back (those two
+    cut on the fold), the others one-sided and mirrored: seams at turns (k + 1/2) / gores.
+
+    A doubly curved body (the hips' curve under the waist, the seat) can only be covered by a flat
+    panel that shears; the shear grows with the panel's width, so more gores leave the fabric less
+    of it to take (``benchmarks/results/cpu-2026-12-25/gores.py``). Each panel is as wide at every
+    level as its share of the girth there, symmetric about its grain line, so both sides of every
+    seam have one shape and one length.
+    """
+    hem_y, hip_y, top_y = levels
+    hem, hip, waist = girths
+
+    def seam(edge_name: str, share: float) -> Edge:
+        """A panel's side ``share`` of the girth from its grain line (negative: its left side), hem to waist."""
+        w_hem, w_hip, w_top = hem * share, hip * share, waist * share
         # the hem is cut straight (not raised at the sides as a flared skirt usually is) because
         # the panel is spread over its ring level by level; relaxing evens it out
-        return [
-            line("hem", (0.0, hem_y), (w_hem, hem_y)),
-            curve("side", (w_hem, hem_y), (w_hip + 0.3 * (w_hem - w_hip), hip_y - 0.05), (w_hip, hip_y), (w_top, top_y)),
-            line("waist", (w_top, top_y), (0.0, top_y)),
-            line("fold", (0.0, top_y), (0.0, hem_y)),
-        ]
+        return curve(edge_name, (w_hem, hem_y), (w_hip + 0.3 * (w_hem - w_hip), hip_y - 0.05), (w_hip, hip_y), (w_top, top_y))
 
+    def reversed_edge(edge: Edge, edge_name: str) -> Edge:
+        return Edge(edge_name, edge.controls[::-1])
+
+    half = 0.5 / gores  # a seam's share of the girth from the grain line of the panels it joins
     common = {"part": "torso", "anchor": "span", "levels": levels, "girths": girths}
-    front = Panel("front", half(), Placement(turn=0.0, turn_end=0.25, **common), fold="fold")
-    back = Panel("back", _flip(half()), Placement(turn=0.25, turn_end=0.5, **common), fold="fold")
-    seams = [Seam(("front", "side"), ("back", "side"))]
-    boundaries = {("front", "hem"): "hem", ("back", "hem"): "hem", ("front", "waist"): "waist", ("back", "waist"): "waist"}
-    return Pattern(name, category, [front, back], seams, boundaries, dict(design))
+    front_edges = [line("hem", (0.0, hem_y), (hem * half, hem_y)), seam("side", half),
+                   line("waist", (waist * half, top_y), (0.0, top_y)), line("fold", (0.0, top_y), (0.0, hem_y))]
+    panels = [Panel("front", front_edges, Placement(turn=0.0, turn_end=half, **common), fold="fold")]
+    for k in range(1, gores // 2):
+        right = seam("back_seam", half)
+        left = reversed_edge(seam("front_seam", -half), "front_seam")
+        edges = [line("hem", left.end, right.start), right, line("waist", right.end, left.start), left]
+        panels.append(Panel(f"gore{k}", edges, Placement(turn=(k - 0.5) / gores, turn_end=(k + 0.5) / gores, **common)))
+    panels.append(Panel("back", _flip(front_edges), Placement(turn=0.5 - half, turn_end=0.5, **common), fold="fold"))
+    sides = [("front", "side")] + [(f"gore{k}", edge) for k in range(1, gores // 2) for edge in ("front_seam", "back_seam")] + [("back", "side")]
+    seams = [Seam(a, b) for a, b in zip(sides[::2], sides[1::2])]
+    boundaries = {(panel.name, edge): edge for panel in panels for edge in ("hem", "waist")}
+    return Pattern(name, category, panels, seams, boundaries, dict(design))
 
 
 def _arc(name: str, rho: float, a0: float, a1: float, apex: float) -> Edge:
@@ -399,7 +426,7 @@ def _pattern_neck_depth(sizes: Sizes, neckline: float | str, neck_width: float) 
 
 
 RANGES = {
-    "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
+    "gores": (2.0, 16.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
     "back_neckline": (0.0, 0.3), "neck_width": (-0.02, 0.12), "strap_width": (0.0, 0.15), "length_offset": (-0.4, 0.4),
     "waist_shaping": (0.0, 1.0), "armhole_depth": (0.1, 0.35), "rise_drop": (-0.05, 0.2), "crotch_drop": (0.0, 0.12),
 }
