@@ -256,6 +256,38 @@ def test_a_gored_skirt_shares_the_girth_equally_and_sews_seams_of_one_length(bod
         build_garment("skirt_aline", body, {"gores": 4})  # a flared skirt is cut as cone pieces
 
 
+def test_princess_seams_split_a_bodice_into_centre_and_side_panels(bodies):
+    """A sleeveless dress with princess seams: a centre panel on the fold and a side panel each side, front
+    and back; both sides of every seam one length, each armhole one loop labelled as a tank top's are,
+    and flattened again from the built shape it strains less than the 2-panel cut. A sleeved top or one
+    ending above the waist is refused."""
+    from tailor_warp.flatten import flattened_pattern
+    from tailor_warp.garments import build_garment, designs
+    from tailor_warp.garments.sizing import body_sizes
+    from tailor_warp.template_library import find_template
+
+    body = bodies["average"]
+    sizes = body_sizes(body)
+    info = find_template("dress_sheath", ())
+    pattern = designs.top(sizes, "dress_sheath", "full", designs.checked_design("dress_sheath", info.design, {"princess": 1}))
+    assert [p.name for p in pattern.panels] == ["front", "front_side", "back", "back_side"]
+    assert [p.fold for p in pattern.panels] == ["fold", None, "fold", None]
+    for seam in pattern.seams:
+        a, b = pattern.panel(seam.a[0]).edge(seam.a[1]), pattern.panel(seam.b[0]).edge(seam.b[1])
+        assert a.length() == pytest.approx(b.length(), rel=1e-9), seam
+    strain = {}
+    for princess in (0, 1):
+        dress = build_garment("dress_sheath", body, {"princess": princess})
+        assert {label: len(loops) for label, loops in dress.boundaries.items()} == {"neck": 1, "hem": 1, "armhole": 2}
+        strain[princess] = flattened_pattern(dress)[1].strain_p95
+    assert strain[1] < 0.6 * strain[0], strain
+    tshirt = designs.checked_design("tshirt", find_template("tshirt", ()).design, None)
+    with pytest.raises(InvalidParameterError, match="princess=1.0 needs a sleeveless top"):
+        designs.top(sizes, "tshirt", "upper", {**tshirt, "princess": 1.0})
+    with pytest.raises(InvalidParameterError, match="princess needs a top reaching below the waist"):
+        build_garment("dress_sheath", body, {"princess": 1, "length": "cropped"})
+
+
 # ----------------------------------------------------------------------------- design parameters
 
 def _loop_height(garment, label: str) -> float:

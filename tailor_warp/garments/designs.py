@@ -22,6 +22,10 @@ from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, 
 from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
 
+# princess seams: at this share of a half bodice panel's width from the centre at the hem and the
+# waist, meeting the armhole this far along it from the underarm
+PRINCESS_SHARE = 0.5
+PRINCESS_ARMHOLE_T = 0.45
 CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
 MAX_SPREAD = 0.95  # a cone flatter than this would stand out from the body like a disc
 # a waistband is cut this much over the body's girth where it sits (a finger slides under it): the
@@ -112,8 +116,20 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
         edges.append(line("fold", (0.0, neck_y - neck_depth), (0.0, hem_y)))
         return _flip(edges) if back else edges
 
-    front = Panel("front", half(_pattern_neck_depth(sizes, design["neckline"], design["neck_width"]), back=False), Placement("torso", "center", 0.0, levels=levels, girths=girths), fold="fold")
-    back = Panel("back", half(design["back_neckline"], back=True), Placement("torso", "center", 0.5, levels=levels, girths=girths), fold="fold")
+    front_edges = half(_pattern_neck_depth(sizes, design["neckline"], design["neck_width"]), back=False)
+    back_edges = half(design["back_neckline"], back=True)
+    if design.get("princess", 0.0):
+        if sleeve != "sleeveless":
+            raise InvalidParameterError(f"design parameter {name}.princess={design['princess']!r} needs a sleeveless top: "
+                                        "a sleeve's cap is sewn to one whole armhole (expected princess 0 with sleeves)")
+        if hem_y > waist_y - 0.05:
+            raise InvalidParameterError(f"design parameter {name}.princess needs a top reaching below the waist: its hem is at "
+                                        f"{hem_y:.2f} m, the waist at {waist_y:.2f} m (expected princess 0 or a longer length)")
+        ring_at = lambda y: ring(y) * PRINCESS_SHARE
+        panels, seams, boundaries = _princess_bodice(front_edges, back_edges, levels, girths, ring_at, hem_y, waist_y)
+        return Pattern(name, category, panels, seams, boundaries, dict(design))
+    front = Panel("front", front_edges, Placement("torso", "center", 0.0, levels=levels, girths=girths), fold="fold")
+    back = Panel("back", back_edges, Placement("torso", "center", 0.5, levels=levels, girths=girths), fold="fold")
     panels = [front, back]
     sides = [e.name for e in front.edges if e.name.startswith("side")]
     seams = [Seam(("front", s), ("back", s)) for s in sides] + [Seam(("front", "shoulder"), ("back", "shoulder"))]
@@ -127,6 +143,57 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
                   Seam(("sleeve", "underarm_front"), ("sleeve", "underarm_back"))]
         boundaries[("sleeve", "cuff")] = "cuff"
     return Pattern(name, category, panels, seams, boundaries, dict(design))
+
+
+def _split(edge: Edge, t: float, first: str, second: str) -> tuple[Edge, Edge]:
+    """A cubic Bézier ``edge`` cut at parameter ``t`` into its two pieces (de Casteljau)."""
+    a, b, c, d = edge.controls
+    ab, bc, cd = a + t * (b - a), b + t * (c - b), c + t * (d - c)
+    abc, bcd = ab + t * (bc - ab), bc + t * (cd - bc)
+    at = abc + t * (bcd - abc)
+    return curve(first, a, ab, abc, at), curve(second, at, bcd, cd, d)
+
+
+def _princess_bodice(front_edges: list[Edge], back_edges: list[Edge], levels: np.ndarray, girths: np.ndarray,
+                     seam_u, hem_y: float, waist_y: float) -> tuple[list[Panel], list[Seam], dict]:
+    """A sleeveless bodice with princess seams: each half panel cut, from the hem up into its armhole,
+    into a centre panel on the fold and a one-sided side panel.
+
+    The side seams' bands of shear (a flat panel wrapping the waist-to-hip and bust-to-waist double
+    curvature across a quarter of the body) are split between two narrower panels, as the pencil
+    skirt's gores split them. The seam runs at ``seam_u(y)`` of the half panel's width at the hem and
+    the waist, and meets the armhole at :data:`PRINCESS_ARMHOLE_T` along it; both panels take the same
+    curve, so its two sides have one length.
+    """
+    def cut(edges: list[Edge], back: bool) -> tuple[list[Edge], list[Edge]]:
+        edges = _flip(edges) if back else edges  # drawn as a front, flipped back at the end
+        named = {e.name: e for e in edges}
+        lower, upper = _split(named["armhole"], PRINCESS_ARMHOLE_T, "armhole_lower", "armhole")
+        meet = lower.end
+        u_hem, u_waist = seam_u(hem_y), seam_u(waist_y)
+        hem = named["hem"]
+        seam_lower = curve("princess_lower", (u_hem, hem_y), (u_hem, 0.5 * (hem_y + waist_y)), (u_waist, waist_y))
+        seam_upper = curve("princess_upper", (u_waist, waist_y), (u_waist, 0.5 * (waist_y + meet[1])), meet)
+        centre = [line("hem", hem.start, (u_hem, hem_y)), seam_lower, seam_upper, upper]
+        centre += [e for e in edges if e.name in ("shoulder", "neck", "fold")]
+        side = [line("hem", (u_hem, hem_y), hem.end)] + [e for e in edges if e.name.startswith("side")] + [lower]
+        side += [Edge("princess_upper", seam_upper.controls[::-1]), Edge("princess_lower", seam_lower.controls[::-1])]
+        return (_flip(centre), _flip(side)) if back else (centre, side)
+
+    panels, seams = [], []
+    for name, edges, turn in (("front", front_edges, 0.0), ("back", back_edges, 0.5)):
+        centre, side = cut(edges, back=turn > 0)
+        placement = Placement("torso", "center", turn, levels=levels, girths=girths)
+        panels += [Panel(name, centre, placement, fold="fold"), Panel(f"{name}_side", side, placement)]
+        seams += [Seam((name, s), (f"{name}_side", s)) for s in ("princess_lower", "princess_upper")]
+    seams += [Seam(("front_side", e.name), ("back_side", e.name)) for e in panels[1].edges if e.name.startswith("side")]
+    seams.append(Seam(("front", "shoulder"), ("back", "shoulder")))
+    boundaries = {}
+    for panel in panels:
+        for e in panel.edges:
+            if e.name in ("hem", "neck") or e.name.startswith("armhole"):
+                boundaries[(panel.name, e.name)] = e.name.split("_")[0]
+    return panels, seams, boundaries
 
 
 def _arm_length(sizes: Sizes, sleeve: str) -> float:
@@ -426,7 +493,7 @@ def _pattern_neck_depth(sizes: Sizes, neckline: float | str, neck_width: float) 
 
 
 RANGES = {
-    "gores": (2.0, 16.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
+    "gores": (2.0, 16.0), "princess": (0.0, 1.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
     "back_neckline": (0.0, 0.3), "neck_width": (-0.02, 0.12), "strap_width": (0.0, 0.15), "length_offset": (-0.4, 0.4),
     "waist_shaping": (0.0, 1.0), "armhole_depth": (0.1, 0.35), "rise_drop": (-0.05, 0.2), "crotch_drop": (0.0, 0.12),
 }

@@ -218,7 +218,9 @@ def _labelled_loops(faces: np.ndarray, labels: dict, name: str) -> dict[str, lis
             raise InvalidMeshError(f"pattern {name!r}: a boundary loop of {len(loop)} vertices has no label")
         label = max(votes, key=votes.get)
         base = label.rsplit("_", 1)[0]
-        if label.endswith(("_left", "_right")) and f"{base}_left" in votes and f"{base}_right" in votes:
-            label = base  # a loop around the body made of one-sided panels (a trouser waist)
+        if label.endswith(("_left", "_right")) and (base in votes or f"{base}_left" in votes and f"{base}_right" in votes):
+            # a loop around the body made of one-sided panels (a trouser waist), or of a fold panel's
+            # edge and one-sided ones (a princess bodice's armhole): the fold panel's unsided label
+            label = base
         out.setdefault(label, []).append(loop)
     return out

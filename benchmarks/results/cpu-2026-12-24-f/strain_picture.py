@@ -36,16 +36,18 @@ for path in sys.argv[2:]:
             pts = uv[np.unique(faces)]
             panels.append((name, faces, strain[g.panel_of_face == p], pts.min(axis=0), pts.max(axis=0)))
     width = sum(int((hi[0] - lo[0]) * PX_PER_M) + GAP for _, _, _, lo, hi in panels) + GAP
-    height = max(int((hi[1] - lo[1]) * PX_PER_M) for _, _, _, lo, hi in panels) + 3 * GAP
+    height = max(int((hi[1] - lo[1]) * PX_PER_M) for _, _, _, lo, hi in panels) + 4 * GAP
     image = Image.new("RGB", (width, height), (235, 235, 235))
     draw = ImageDraw.Draw(image)
     x = GAP
     for name, faces, s, lo, hi in panels:
         for tri, value in zip(faces, s):
-            corners = [(x + (uv[k, 0] - lo[0]) * PX_PER_M, 2 * GAP + (hi[1] - uv[k, 1]) * PX_PER_M) for k in tri]
+            corners = [(x + (uv[k, 0] - lo[0]) * PX_PER_M, 3 * GAP + (hi[1] - uv[k, 1]) * PX_PER_M) for k in tri]
             draw.polygon(corners, fill=colour(float(value)))
-        draw.text((x, 8), f"{g.template} {name}: p95 {np.percentile(s, 95) * 100:.1f} %", fill=(0, 0, 0))
+        draw.text((x, 30), name, fill=(0, 0, 0))  # panels as narrow as a gore: a line each for name and figure
+        draw.text((x, 44), f"p95 {np.percentile(s, 95) * 100:.1f} %", fill=(0, 0, 0))
         x += int((hi[0] - lo[0]) * PX_PER_M) + GAP
+    draw.text((GAP, 8), f"{g.template}, {len(panels)} panels", fill=(0, 0, 0))
     rows.append(image)
 sheet = Image.new("RGB", (max(r.width for r in rows), sum(r.height for r in rows)), (235, 235, 235))
 y = 0
