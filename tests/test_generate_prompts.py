@@ -3,9 +3,10 @@
 Default settings throughout, so this takes minutes (`make test-slow`); `tests/test_pipeline.py`
 covers the pipeline's mechanics quickly.
 
-Five prompts are known short of READY on one kind of check only: their garments' strain against
-the re-flattened sewing pattern (p95 above 2 % or peak above 8 %, issue 18: fitted and doubly
-curved panels need darts), measured on 2026-12-22 (benchmarks/README.md). They are strict xfails
+Three prompts are known short of READY on one kind of check only: their garments' strain against
+the re-flattened sewing pattern (p95 above 2 % or peak above 8 %, issue 18: panels that shear over
+the body's double curvature), measured on 2026-12-22; the sheath and the maxi dress prompts, short
+then too, are READY since the dresses' princess seams (2026-12-25, benchmarks/README.md). They are strict xfails
 that expect exactly that failure: any other failed check, a fit failure or a validation error
 still fails the test, and a fix shows up as XPASS.
 """
@@ -32,9 +33,9 @@ def _strain_short(prompt: str):
 PROMPTS = [
     DEFAULT_PROMPT,
     _strain_short("An elderly man with a grey beard in a navy hoodie and khaki shorts"),
-    _strain_short("A tall athletic woman wearing a black sheath dress"),
+    "A tall athletic woman wearing a black sheath dress",
     _strain_short("A ten-year-old boy in a green long-sleeve shirt and denim trousers"),
-    _strain_short("A heavy middle-aged woman wearing a floral A-line maxi dress"),
+    "A heavy middle-aged woman wearing a floral A-line maxi dress",
     _strain_short("A short young woman in a yellow tank top and a circle skirt"),
 ]
 
