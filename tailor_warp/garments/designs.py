@@ -22,8 +22,8 @@ from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, 
 from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
 
-# princess seams: at this share of a half bodice panel's width from the centre at the hem and the
-# waist, meeting the armhole this far along it from the underarm
+# princess seams: at this share of a half bodice panel's width from the centre below the waist,
+# meeting the armhole this far along it from the underarm
 PRINCESS_SHARE = 0.5
 PRINCESS_ARMHOLE_T = 0.45
 CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
@@ -125,8 +125,7 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
         if hem_y > waist_y - 0.05:
             raise InvalidParameterError(f"design parameter {name}.princess needs a top reaching below the waist: its hem is at "
                                         f"{hem_y:.2f} m, the waist at {waist_y:.2f} m (expected princess 0 or a longer length)")
-        ring_at = lambda y: ring(y) * PRINCESS_SHARE
-        panels, seams, boundaries = _princess_bodice(front_edges, back_edges, levels, girths, ring_at, hem_y, waist_y)
+        panels, seams, boundaries = _princess_bodice(front_edges, back_edges, levels, girths, waist_y)
         return Pattern(name, category, panels, seams, boundaries, dict(design))
     front = Panel("front", front_edges, Placement("torso", "center", 0.0, levels=levels, girths=girths), fold="fold")
     back = Panel("back", back_edges, Placement("torso", "center", 0.5, levels=levels, girths=girths), fold="fold")
@@ -155,24 +154,26 @@ def _split(edge: Edge, t: float, first: str, second: str) -> tuple[Edge, Edge]:
 
 
 def _princess_bodice(front_edges: list[Edge], back_edges: list[Edge], levels: np.ndarray, girths: np.ndarray,
-                     seam_u, hem_y: float, waist_y: float) -> tuple[list[Panel], list[Seam], dict]:
+                     waist_y: float) -> tuple[list[Panel], list[Seam], dict]:
     """A sleeveless bodice with princess seams: each half panel cut, from the hem up into its armhole,
     into a centre panel on the fold and a one-sided side panel.
 
     The side seams' bands of shear (a flat panel wrapping the waist-to-hip and bust-to-waist double
     curvature across a quarter of the body) are split between two narrower panels, as the pencil
-    skirt's gores split them. The seam runs at ``seam_u(y)`` of the half panel's width at the hem and
-    the waist, and meets the armhole at :data:`PRINCESS_ARMHOLE_T` along it; both panels take the same
-    curve, so its two sides have one length.
+    skirt's gores split them. Below the waist the seam is the side seam's curve at
+    :data:`PRINCESS_SHARE` of its distance from the fold, so each panel keeps its share of the width at
+    every level (the hips' included); above, it curves into the armhole, meeting it at
+    :data:`PRINCESS_ARMHOLE_T` along it. Both panels take the same curve, so its two sides have one
+    length.
     """
     def cut(edges: list[Edge], back: bool) -> tuple[list[Edge], list[Edge]]:
         edges = _flip(edges) if back else edges  # drawn as a front, flipped back at the end
         named = {e.name: e for e in edges}
         lower, upper = _split(named["armhole"], PRINCESS_ARMHOLE_T, "armhole_lower", "armhole")
         meet = lower.end
-        u_hem, u_waist = seam_u(hem_y), seam_u(waist_y)
         hem = named["hem"]
-        seam_lower = curve("princess_lower", (u_hem, hem_y), (u_hem, 0.5 * (hem_y + waist_y)), (u_waist, waist_y))
+        seam_lower = Edge("princess_lower", named["side_lower"].controls * [PRINCESS_SHARE, 1.0])
+        (u_hem, hem_y), (u_waist, _) = seam_lower.start, seam_lower.end
         seam_upper = curve("princess_upper", (u_waist, waist_y), (u_waist, 0.5 * (waist_y + meet[1])), meet)
         centre = [line("hem", hem.start, (u_hem, hem_y)), seam_lower, seam_upper, upper]
         centre += [e for e in edges if e.name in ("shoulder", "neck", "fold")]
