@@ -235,7 +235,7 @@ def test_a_gored_skirt_shares_the_girth_equally_and_sews_seams_of_one_length(bod
         pattern = designs.FAMILIES["skirt"](sizes, "skirt_pencil", "lower", params)
         folds = [p for p in pattern.panels if p.fold is not None]
         assert len(folds) == 2 and len(folds) + 2 * (len(pattern.panels) - len(folds)) == gores
-        hip_y = min(sizes.heights["hip"], sizes.heights["waist"] - params["rise_drop"] - 0.06)
+        hip_y = sizes.heights["hip"]  # the body's hip line: every panel spans it
         widths = {}
         for p in pattern.panels:
             outline = np.vstack([e.dense()[:-1] for e in p.edges])

@@ -376,9 +376,6 @@ def _gored_skirt(name: str, category: str, design: dict, gores: int, levels: np.
         # the panel is spread over its ring level by level; relaxing evens it out
         return curve(edge_name, (w_hem, hem_y), (w_hip + 0.3 * (w_hem - w_hip), hip_y - 0.05), (w_hip, hip_y), (w_top, top_y))
 
-    def reversed_edge(edge: Edge, edge_name: str) -> Edge:
-        return Edge(edge_name, edge.controls[::-1])
-
     half = 0.5 / gores  # a seam's share of the girth from the grain line of the panels it joins
     common = {"part": "torso", "anchor": "span", "levels": levels, "girths": girths}
     front_edges = [line("hem", (0.0, hem_y), (hem * half, hem_y)), seam("side", half),
@@ -386,7 +383,7 @@ def _gored_skirt(name: str, category: str, design: dict, gores: int, levels: np.
     panels = [Panel("front", front_edges, Placement(turn=0.0, turn_end=half, **common), fold="fold")]
     for k in range(1, gores // 2):
         right = seam("back_seam", half)
-        left = reversed_edge(seam("front_seam", -half), "front_seam")
+        left = Edge("front_seam", seam("front_seam", -half).controls[::-1])  # drawn down, the outline's way
         edges = [line("hem", left.end, right.start), right, line("waist", right.end, left.start), left]
         panels.append(Panel(f"gore{k}", edges, Placement(turn=(k - 0.5) / gores, turn_end=(k + 0.5) / gores, **common)))
     panels.append(Panel("back", _flip(front_edges), Placement(turn=0.5 - half, turn_end=0.5, **common), fold="fold"))

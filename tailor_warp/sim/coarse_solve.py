@@ -109,7 +109,7 @@ class TwoLevelPcg(PcgSolver):
         self.block_rows = wp.zeros(len(garment), dtype=wp.mat33, device=self.device)
         self.sum_threads = min(len(garment), SUM_THREADS)
 
-    def summed_by_garment(self, values: wp.array, sums: wp.array) -> None:
+    def sum_by_garment(self, values: wp.array, sums: wp.array) -> None:
         """``sums`` (zeroed here) of ``values`` (N,) over each garment's particles."""
         sums.zero_()
         wp.launch(_sum_by_garment, self.sum_threads, inputs=[values, self.garment, self.sum_threads, sums], device=self.device)
@@ -117,12 +117,12 @@ class TwoLevelPcg(PcgSolver):
     def solve(self, A_non_diag, A_diag, x0, b, inv_M, x1, iterations, additional_multiplier=None):
         wp.launch(_block_rows, self.dim, inputs=[A_diag, self.off_diagonal_sum, self.contact_hessian, self.block_rows],
                   device=self.device)
-        self.summed_by_garment(self.block_rows, self.inverse_blocks)
+        self.sum_by_garment(self.block_rows, self.inverse_blocks)
         wp.launch(_invert_blocks, self.inverse_blocks.shape[0], inputs=[self.inverse_blocks], device=self.device)
         super().solve(A_non_diag, A_diag, x0, b, inv_M, x1, iterations, additional_multiplier)
 
     def step2_update_z(self, inv_M):
-        self.summed_by_garment(self.r, self.coarse_r)
+        self.sum_by_garment(self.r, self.coarse_r)
         wp.launch(_jacobi_and_coarse, self.dim, inputs=[inv_M, self.r, self.garment, self.inverse_blocks, self.coarse_r, self.z],
                   device=self.device)
 
