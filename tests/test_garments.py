@@ -257,10 +257,10 @@ def test_a_gored_skirt_shares_the_girth_equally_and_sews_seams_of_one_length(bod
 
 
 def test_princess_seams_split_a_bodice_into_centre_and_side_panels(bodies):
-    """A sleeveless dress with princess seams: a centre panel on the fold and a side panel each side, front
+    """A dress with princess seams: a centre panel on the fold and a side panel each side, front
     and back; both sides of every seam one length, each armhole one loop labelled as a tank top's are,
-    and flattened again from the built shape it strains less than the 2-panel cut. A sleeved top or one
-    ending above the waist is refused."""
+    and flattened again from the built shape it strains less than the 2-panel cut. A sleeved top takes its
+    sleeve's cap in the armhole's two pieces; a top ending above the waist is cut without them."""
     from tailor_warp.flatten import flattened_pattern
     from tailor_warp.garments import build_garment, designs
     from tailor_warp.garments.sizing import body_sizes
@@ -281,11 +281,65 @@ def test_princess_seams_split_a_bodice_into_centre_and_side_panels(bodies):
         assert {label: len(loops) for label, loops in dress.boundaries.items()} == {"neck": 1, "hem": 1, "armhole": 2}
         strain[princess] = flattened_pattern(dress)[1].strain_p95
     assert strain[1] < 0.6 * strain[0], strain
-    tshirt = designs.checked_design("tshirt", find_template("tshirt", ()).design, None)
-    with pytest.raises(InvalidParameterError, match="princess=1.0 needs a sleeveless top"):
-        designs.top(sizes, "tshirt", "upper", {**tshirt, "princess": 1.0})
-    with pytest.raises(InvalidParameterError, match="princess needs a top reaching below the waist"):
-        build_garment("dress_sheath", body, {"princess": 1, "length": "cropped"})
+    # with sleeves, each cap half is cut where the armhole's two pieces meet: every cap piece as long as its armhole piece
+    tshirt = designs.top(sizes, "tshirt", "upper", designs.checked_design("tshirt", find_template("tshirt", ()).design, {"princess": 1}))
+    caps = {(s.a[1], s.b) for s in tshirt.seams if s.a[0] == "sleeve" and s.a[1].startswith("cap")}
+    assert caps == {("cap_front", ("front", "armhole")), ("cap_front_lower", ("front_side", "armhole_lower")),
+                    ("cap_back", ("back", "armhole")), ("cap_back_lower", ("back_side", "armhole_lower"))}
+    for seam in tshirt.seams:
+        a, b = tshirt.panel(seam.a[0]).edge(seam.a[1]), tshirt.panel(seam.b[0]).edge(seam.b[1])
+        assert a.length() == pytest.approx(b.length(), rel=1e-4), seam
+    assert "armhole" not in tshirt.boundaries.values()
+    # the seams follow the side seam's curve below the waist: a top cropped above it is cut in front and back
+    cropped = designs.checked_design("dress_sheath", info.design, {"princess": 1, "length": "cropped"})
+    assert [p.name for p in designs.top(sizes, "dress_sheath", "full", cropped).panels] == ["front", "back"]
+
+
+def test_an_elbow_seam_mitres_a_long_sleeve_along_the_arm(bodies):
+    """A sleeve past the elbow with ``elbow_seam`` is cut in an upper and a forearm piece. Wrapped on
+    their bones, both sides of the seam meet on the plane halving the elbow's bend (a mitre: each
+    piece a straight tube, the pair a bent one); both sides of every seam one length; flattened again
+    from the built shape it strains less than the one-piece sleeve. An elbow-length sleeve stays one
+    piece; a seam value outside 0-1 is refused."""
+    from tailor_warp.flatten import flattened_pattern
+    from tailor_warp.garments import build_garment, designs
+    from tailor_warp.garments.placement import place_panel
+    from tailor_warp.garments.sizing import body_sizes
+    from tailor_warp.template_library import find_template
+
+    body = bodies["average"]
+    sizes = body_sizes(body)
+    info = find_template("longsleeve", ())
+    pattern = designs.top(sizes, "longsleeve", "upper", designs.checked_design("longsleeve", info.design, {"elbow_seam": 1}))
+    assert [p.name for p in pattern.panels] == ["front", "back", "sleeve", "forearm"]
+    for seam in pattern.seams:
+        a, b = pattern.panel(seam.a[0]).edge(seam.a[1]), pattern.panel(seam.b[0]).edge(seam.b[1])
+        assert a.length() == pytest.approx(b.length(), rel=1e-6), seam
+    shoulder, elbow, wrist = sizes.arm_axis
+    halving = (elbow - shoulder) / np.linalg.norm(elbow - shoulder) + (wrist - elbow) / np.linalg.norm(wrist - elbow)
+    halving /= np.linalg.norm(halving)
+    placed = {}
+    for name in ("sleeve", "forearm"):
+        panel = pattern.panel(name)
+        outline = np.concatenate([e.dense()[:-1] for e in panel.edges])
+        for edge in ("elbow_front", "elbow_back"):
+            points = panel.edge(edge).resampled(16)
+            placed[name, edge] = place_panel(panel, points if name == "sleeve" else points[::-1], outline, sizes)
+    for edge in ("elbow_front", "elbow_back"):
+        upper, lower = placed["sleeve", edge], placed["forearm", edge]
+        assert np.abs((upper - elbow) @ halving).max() < 0.004, edge  # a straight cut: 18 mm off
+        assert np.linalg.norm(upper - lower, axis=1).max() < 0.008, edge  # a straight cut: 36 mm apart
+    strain = {}
+    for seam in (0, 1):
+        shirt = build_garment("longsleeve", body, {"elbow_seam": seam})
+        assert len(shirt.panels) == (6 if seam else 4)
+        assert {label: len(loops) for label, loops in shirt.boundaries.items()} == {"neck": 1, "hem": 1, "cuff_left": 1, "cuff_right": 1}
+        strain[seam] = flattened_pattern(shirt)[1].strain_p95
+    assert strain[1] < 0.7 * strain[0], strain
+    elbow_length = designs.checked_design("longsleeve", info.design, {"elbow_seam": 1, "sleeve": "elbow"})
+    assert [p.name for p in designs.top(sizes, "longsleeve", "upper", elbow_length).panels] == ["front", "back", "sleeve"]
+    with pytest.raises(InvalidParameterError, match="elbow_seam"):
+        build_garment("longsleeve", body, {"elbow_seam": 2})
 
 
 # ----------------------------------------------------------------------------- design parameters

@@ -26,6 +26,8 @@ from tailor_warp.garments.sizing import Sizes
 # meeting the armhole this far along it from the underarm
 PRINCESS_SHARE = 0.5
 PRINCESS_ARMHOLE_T = 0.45
+# an elbow seam leaves the forearm piece at least this long [m] where it is shortest
+ELBOW_SEAM_CLEARANCE = 0.04
 CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
 MAX_SPREAD = 0.95  # a cone flatter than this would stand out from the body like a disc
 # a waistband is cut this much over the body's girth where it sits (a finger slides under it): the
@@ -71,7 +73,9 @@ def _torso_girths(sizes: Sizes, ease: float, waist_shaping: float, hem_y: float,
 def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | None = None) -> Pattern:
     """A bodice front and back cut on the fold, with optional set-in sleeves.
 
-    ``hem_y`` overrides the design's length (a jumpsuit's bodice ends at its waist seam).
+    With ``princess`` a bodice reaching below the waist is cut in centre and side panels
+    (:func:`_princess_bodice`; a shorter one, a cropped tank top, is cut without), the sleeve's cap cut to match (:func:`_cap_to_armholes`); with ``elbow_seam`` a sleeve past the elbow
+    is cut there (:func:`_sleeve`). ``hem_y`` overrides the design's length (a jumpsuit's bodice ends at its waist seam).
     """
     h = sizes.heights
     ease = design["ease"]
@@ -118,29 +122,28 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
 
     front_edges = half(_pattern_neck_depth(sizes, design["neckline"], design["neck_width"]), back=False)
     back_edges = half(design["back_neckline"], back=True)
-    if design.get("princess", 0.0):
-        if sleeve != "sleeveless":
-            raise InvalidParameterError(f"design parameter {name}.princess={design['princess']!r} needs a sleeveless top: "
-                                        "a sleeve's cap is sewn to one whole armhole (expected princess 0 with sleeves)")
-        if hem_y > waist_y - 0.05:
-            raise InvalidParameterError(f"design parameter {name}.princess needs a top reaching below the waist: its hem is at "
-                                        f"{hem_y:.2f} m, the waist at {waist_y:.2f} m (expected princess 0 or a longer length)")
+    # princess seams follow the side seam's curve below the waist: a top ending above it is cut without them
+    if design.get("princess", 0.0) and hem_y < waist_y - 0.05:
         panels, seams, boundaries = _princess_bodice(front_edges, back_edges, levels, girths, waist_y)
-        return Pattern(name, category, panels, seams, boundaries, dict(design))
-    front = Panel("front", front_edges, Placement("torso", "center", 0.0, levels=levels, girths=girths), fold="fold")
-    back = Panel("back", back_edges, Placement("torso", "center", 0.5, levels=levels, girths=girths), fold="fold")
-    panels = [front, back]
-    sides = [e.name for e in front.edges if e.name.startswith("side")]
-    seams = [Seam(("front", s), ("back", s)) for s in sides] + [Seam(("front", "shoulder"), ("back", "shoulder"))]
-    boundaries = {("front", "hem"): "hem", ("back", "hem"): "hem", ("front", "neck"): "neck", ("back", "neck"): "neck"}
-    if sleeve == "sleeveless":
-        boundaries[("front", "armhole")] = "armhole"
-        boundaries[("back", "armhole")] = "armhole"
     else:
-        panels.append(_sleeve(sizes, front.edge("armhole").length(), back.edge("armhole").length(), bicep, sleeve, design))
-        seams += [Seam(("sleeve", "cap_front"), ("front", "armhole")), Seam(("sleeve", "cap_back"), ("back", "armhole")),
-                  Seam(("sleeve", "underarm_front"), ("sleeve", "underarm_back"))]
-        boundaries[("sleeve", "cuff")] = "cuff"
+        front = Panel("front", front_edges, Placement("torso", "center", 0.0, levels=levels, girths=girths), fold="fold")
+        back = Panel("back", back_edges, Placement("torso", "center", 0.5, levels=levels, girths=girths), fold="fold")
+        panels = [front, back]
+        sides = [e.name for e in front.edges if e.name.startswith("side")]
+        seams = [Seam(("front", s), ("back", s)) for s in sides] + [Seam(("front", "shoulder"), ("back", "shoulder"))]
+        boundaries = {(p.name, e): e for p in panels for e in ("hem", "neck", "armhole")}
+    if sleeve != "sleeveless":
+        # the armhole, in one piece or two (princess seams), takes the sleeve's cap
+        armholes = {key: edge for key, edge in boundaries.items() if edge == "armhole"}
+        boundaries = {key: edge for key, edge in boundaries.items() if edge != "armhole"}
+        hole = {side: sum(p.edge(e).length() for p in panels for n, e in armholes if n == p.name and n.startswith(side))
+                for side in ("front", "back")}
+        sleeves = _sleeve(sizes, hole["front"], hole["back"], bicep, sleeve, design)
+        cap, cap_seams = _cap_to_armholes(sleeves[0], panels)
+        panels += [cap, *sleeves[1:]]
+        seams += cap_seams + [Seam((p.name, "underarm_front"), (p.name, "underarm_back")) for p in sleeves]
+        seams += [Seam(("sleeve", e), ("forearm", e)) for e in ("elbow_front", "elbow_back") if len(sleeves) > 1]
+        boundaries[(sleeves[-1].name, "cuff")] = "cuff"
     return Pattern(name, category, panels, seams, boundaries, dict(design))
 
 
@@ -155,7 +158,7 @@ def _split(edge: Edge, t: float, first: str, second: str) -> tuple[Edge, Edge]:
 
 def _princess_bodice(front_edges: list[Edge], back_edges: list[Edge], levels: np.ndarray, girths: np.ndarray,
                      waist_y: float) -> tuple[list[Panel], list[Seam], dict]:
-    """A sleeveless bodice with princess seams: each half panel cut, from the hem up into its armhole,
+    """A bodice with princess seams: each half panel cut, from the hem up into its armhole,
     into a centre panel on the fold and a one-sided side panel.
 
     The side seams' bands of shear (a flat panel wrapping the waist-to-hip and bust-to-waist double
@@ -197,6 +200,41 @@ def _princess_bodice(front_edges: list[Edge], back_edges: list[Edge], levels: np
     return panels, seams, boundaries
 
 
+def _split_at_length(edge: Edge, length: float, first: str, second: str) -> tuple[Edge, Edge]:
+    """``edge`` cut where ``length`` [m] of it has been walked (bisection on :func:`_split`'s parameter)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _split(edge, mid, first, second)[0].length() < length else (lo, mid)
+    return _split(edge, 0.5 * (lo + hi), first, second)
+
+
+def _cap_to_armholes(sleeve: Panel, bodice: list[Panel]) -> tuple[Panel, list[Seam]]:
+    """The sleeve with its cap halves cut to the armhole pieces of ``bodice`` they are sewn to, and those seams.
+
+    A bodice with princess seams has each armhole in two, the side panel's ``armhole_lower`` from the
+    underarm and the centre panel's ``armhole`` above it; the cap half is cut where it has run the lower
+    piece's length from the underarm, so every piece of the cap is as long as the armhole piece it takes.
+    """
+    named = {p.name: p for p in bodice}
+    edges, seams = [], []
+    for e in sleeve.edges:
+        side = e.name.removeprefix("cap_")
+        if e.name not in ("cap_front", "cap_back") or f"{side}_side" not in named:
+            edges.append(e)
+            seams += [Seam(("sleeve", e.name), (side, "armhole"))] if e.name in ("cap_front", "cap_back") else []
+            continue
+        lower = named[f"{side}_side"].edge("armhole_lower").length()
+        # cap_back runs from the underarm up to the crown, cap_front from the crown down to the underarm
+        if side == "back":
+            pieces = _split_at_length(e, lower, f"{e.name}_lower", e.name)
+        else:
+            pieces = _split_at_length(e, e.length() - lower, e.name, f"{e.name}_lower")
+        edges += pieces
+        seams += [Seam(("sleeve", f"{e.name}_lower"), (f"{side}_side", "armhole_lower")), Seam(("sleeve", e.name), (side, "armhole"))]
+    return Panel(sleeve.name, edges, sleeve.placement, sleeve.fold), seams
+
+
 def _arm_length(sizes: Sizes, sleeve: str) -> float:
     """How far down the arm axis (from the shoulder joint, over the elbow) the cuff of ``sleeve`` sits.
 
@@ -220,11 +258,13 @@ def _cap_edge(name: str, half_width: float, height: float, sign: float) -> Edge:
     return curve(name, (sign * half_width, 0.0), (sign * half_width * 0.55, 0.15 * height), (sign * half_width * 0.35, height), (0.0, height))
 
 
-def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sleeve: str, design: dict) -> Panel:
+def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sleeve: str, design: dict) -> list[Panel]:
     """A set-in sleeve for the left arm: a cap whose two halves match the armhole, tapering to the cuff.
 
     The panel's centre line runs along the top of the arm; seen from outside, the back of the arm
     is at +u. The cap height is solved (bisection) so a cap half is as long as its armhole half.
+    A sleeve reaching past the elbow is cut there in two when the design's ``elbow_seam`` is on
+    (:func:`_elbow_cut`).
     """
     half_w = 0.5 * bicep
     shoulder, elbow, _ = sizes.arm_axis
@@ -244,16 +284,67 @@ def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sle
     cuff_girth = max(bicep + taper * (sizes.girths["wrist"] - sizes.girths["bicep"]), sizes.girths["wrist"] + design["sleeve_ease"] + 0.04)
     hw = 0.5 * cuff_girth
     v_cuff = cuff_level - base
-    edges = [
-        line("cuff", (-hw, v_cuff), (hw, v_cuff)),
-        line("underarm_back", (hw, v_cuff), (half_w, 0.0)),
-        _cap_edge("cap_back", half_w, cap_h, 1.0),
-        Edge("cap_front", _cap_edge("c", half_w, cap_h, -1.0).controls[::-1]),
-        line("underarm_front", (-half_w, 0.0), (-hw, v_cuff)),
-    ]
     levels = np.array([cuff_level, base, crown_level + 0.1])
     girths = np.array([cuff_girth, bicep, bicep])
-    return Panel("sleeve", edges, Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths))
+    cap = [_cap_edge("cap_back", half_w, cap_h, 1.0), Edge("cap_front", _cap_edge("c", half_w, cap_h, -1.0).controls[::-1])]
+    back, front = line("underarm_back", (hw, v_cuff), (half_w, 0.0)), line("underarm_front", (-half_w, 0.0), (-hw, v_cuff))
+    elbow_level = -float(np.linalg.norm(elbow - shoulder))
+    v_elbow = elbow_level - base
+    reach = _elbow_reach(sizes, float(np.interp(elbow_level, levels, girths)))
+    if not design.get("elbow_seam", 0.0) or v_elbow - reach < v_cuff + ELBOW_SEAM_CLEARANCE:
+        edges = [line("cuff", (-hw, v_cuff), (hw, v_cuff)), back, *cap, front]
+        return [Panel("sleeve", edges, Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths))]
+    t = (v_elbow - v_cuff) / -v_cuff  # of the underarm lines, from the cuff up
+    back_lower, back_upper = _split(_as_curve(back), t, "underarm_back", "underarm_back")
+    front_upper, front_lower = _split(_as_curve(front), 1.0 - t, "underarm_front", "underarm_front")
+    u_elbow = float(back_upper.start[0])
+    # the upper piece reaches past the elbow at the back of the arm (the bend's outside), the forearm piece at the front
+    upper_edges = [*_elbow_curve(u_elbow, v_elbow, reach), back_upper, *cap, front_upper]
+    lower_edges = [line("cuff", (-hw, v_cuff), (hw, v_cuff)), back_lower, *_reversed(_elbow_curve(u_elbow, v_elbow, -reach)), front_lower]
+    place = lambda bone: Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths, bone=bone)
+    return [Panel("sleeve", upper_edges, place("upper")), Panel("forearm", lower_edges, place("lower"))]
+
+
+def _as_curve(edge: Edge) -> Edge:
+    """A straight ``edge`` as the cubic Bézier along it (for :func:`_split`)."""
+    a, d = edge.controls[0], edge.controls[-1]
+    return curve(edge.name, a, a + (d - a) / 3.0, a + 2.0 * (d - a) / 3.0, d)
+
+
+def _reversed(edges: list[Edge]) -> list[Edge]:
+    """A chain of edges walked the other way."""
+    return [Edge(e.name, e.controls[::-1]) for e in reversed(edges)]
+
+
+def _elbow_reach(sizes: Sizes, girth: float) -> float:
+    """How far a mitred elbow seam reaches above and below the elbow's level on a sleeve of ``girth`` there.
+
+    Two straight tubes of radius r meeting at the plane that halves their bend angle b meet along
+    a curve that lies r tan(b / 2) cos(phi) past the elbow at angle phi from the bend's outside: each
+    tube develops into a flat piece, so a sleeve cut along that curve follows a bent arm without the
+    shear a straight one-piece sleeve takes there. The bend counts as far as it turns the forearm
+    toward the front of the body (the seam's curve puts the outside at the back of the arm).
+    """
+    shoulder, elbow, wrist = sizes.arm_axis
+    upper = (elbow - shoulder) / np.linalg.norm(elbow - shoulder)
+    fore = (wrist - elbow) / np.linalg.norm(wrist - elbow)
+    turn = fore - upper
+    bend = 2.0 * np.arcsin(min(1.0, 0.5 * float(np.linalg.norm(turn))))
+    toward_front = max(0.0, float(turn[2])) / max(float(np.linalg.norm(turn)), 1e-9)
+    return girth / (2.0 * np.pi) * np.tan(0.5 * bend) * toward_front
+
+
+def _elbow_curve(u_elbow: float, v_elbow: float, reach: float) -> list[Edge]:
+    """The elbow seam across a sleeve ``2 u_elbow`` wide, from u = -u_elbow to +u_elbow: one period of
+    ``v_elbow - reach sin(pi u / u_elbow)`` (the front of the arm, at -u, ``reach`` above the elbow at
+    its middle), each half period a cubic through the sine's ends and peak with its slope at the ends."""
+    handle, rise = 4.0 / (3.0 * np.pi) * u_elbow, 4.0 / 3.0 * reach
+
+    def half(name: str, u0: float, u1: float, height: float) -> Edge:
+        step = handle if u1 > u0 else -handle
+        return curve(name, (u0, v_elbow), (u0 + step, v_elbow + height), (u1 - step, v_elbow + height), (u1, v_elbow))
+
+    return [half("elbow_front", -u_elbow, 0.0, rise), half("elbow_back", 0.0, u_elbow, -rise)]
 
 
 def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: float | None = None,
@@ -491,7 +582,7 @@ def _pattern_neck_depth(sizes: Sizes, neckline: float | str, neck_width: float) 
 
 
 RANGES = {
-    "gores": (2.0, 16.0), "princess": (0.0, 1.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
+    "gores": (2.0, 16.0), "princess": (0.0, 1.0), "elbow_seam": (0.0, 1.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
     "back_neckline": (0.0, 0.3), "neck_width": (-0.02, 0.12), "strap_width": (0.0, 0.15), "length_offset": (-0.4, 0.4),
     "waist_shaping": (0.0, 1.0), "armhole_depth": (0.1, 0.35), "rise_drop": (-0.05, 0.2), "crotch_drop": (0.0, 0.12),
 }

@@ -88,6 +88,10 @@ class Placement:
     ``anchor="cone"``: the panel is a piece of an annulus around the point (0, ``apex``) and
     wraps, exactly, a cone around the torso axis whose tip is at height ``apex_height`` and whose
     radius grows by ``spread`` per meter of slant (a flared skirt); u = 0 sits at ``turn``.
+
+    An arm panel follows the arm's axis bent at the elbow; with ``bone`` ``"upper"`` (``"lower"``)
+    it follows the upper arm's (forearm's) straight line past the elbow instead: the two pieces of
+    a sleeve cut at the elbow.
     """
 
     part: str
@@ -104,6 +108,7 @@ class Placement:
     apex: float = 0.0
     apex_height: float = 0.0
     spread: float = 0.0
+    bone: str = ""
 
 
 @dataclass

@@ -132,6 +132,19 @@ def _limb_frame(axis_points: np.ndarray, level: np.ndarray, by_height: bool) -> 
     return center, tangent / np.linalg.norm(tangent, axis=1, keepdims=True)
 
 
+def _arm_axis(sizes: Sizes, bone: str) -> np.ndarray:
+    """The arm's axis (shoulder joint, elbow, wrist), or with ``bone`` one bone's straight line
+    through the elbow, as long as the arm on both sides of it."""
+    shoulder, elbow, wrist = sizes.arm_axis
+    if bone == "upper":
+        return np.stack([shoulder, elbow, elbow + (elbow - shoulder) * np.linalg.norm(wrist - elbow) / np.linalg.norm(elbow - shoulder)])
+    if bone == "lower":
+        return np.stack([elbow - (wrist - elbow) * np.linalg.norm(elbow - shoulder) / np.linalg.norm(wrist - elbow), elbow, wrist])
+    if bone:
+        raise InvalidParameterError(f"arm placement bone {bone!r} is unknown: expected 'upper', 'lower' or none")
+    return sizes.arm_axis
+
+
 def _limb(center: np.ndarray, tangent: np.ndarray, s: np.ndarray, girth: np.ndarray) -> np.ndarray:
     front = np.array([0.0, 0.0, 1.0]) - tangent[:, 2:3] * tangent
     front /= np.linalg.norm(front, axis=1, keepdims=True)
@@ -165,7 +178,7 @@ def place_panel(panel: Panel, points: np.ndarray, outline: np.ndarray, sizes: Si
         p = _torso(sizes, level, s, girth)
         return _shoulder_flatten(sizes, p) if pl.anchor == "center" else p
     if pl.part == "arm":
-        return _limb(*_limb_frame(sizes.arm_axis, level, by_height=False), s, girth)
+        return _limb(*_limb_frame(_arm_axis(sizes, pl.bone), level, by_height=False), s, girth)
     if pl.part == "leg":
         p = _limb(*_limb_frame(sizes.leg_axis, level, by_height=True), s, girth)
         if pl.hip_blend is None:
