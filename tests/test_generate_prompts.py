@@ -3,12 +3,16 @@
 Default settings throughout, so this takes minutes (`make test-slow`); `tests/test_pipeline.py`
 covers the pipeline's mechanics quickly.
 
-Three prompts are known short of READY on one kind of check only: their garments' strain against
+Two prompts are known short of READY on one kind of check only: their garments' strain against
 the re-flattened sewing pattern (p95 above 2 % or peak above 8 %, issue 18: panels that shear over
-the body's double curvature), measured on 2026-12-22; the sheath and the maxi dress prompts, short
-then too, are READY since the dresses' princess seams (2026-12-25, benchmarks/README.md). They are strict xfails
-that expect exactly that failure: any other failed check, a fit failure or a validation error
-still fails the test, and a fix shows up as XPASS.
+the body's double curvature). The sheath and the maxi dress prompts, short on 2026-12-22 too, are READY
+since the dresses' princess seams, the hoodie prompt since the hoodie's elbow and princess seams
+(2026-12-25, benchmarks/README.md); the boy's long-sleeve shirt is READY since then as well, his
+trousers are not. The short ones are strict xfails that expect exactly that failure: any other failed
+check, a fit failure or a validation error still fails the test, and a fix shows up as XPASS. The tank
+top and circle skirt prompt fails that way today: its circle skirt also misses other checks (at 8d62da4
+static equilibrium; at d1ba36b Newton's mesh check, two 4.1-degree triangles in a settled fold), so the
+test fails until the circle skirt is fixed.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ def _strain_short(prompt: str):
 
 PROMPTS = [
     DEFAULT_PROMPT,
-    _strain_short("An elderly man with a grey beard in a navy hoodie and khaki shorts"),
+    "An elderly man with a grey beard in a navy hoodie and khaki shorts",
     "A tall athletic woman wearing a black sheath dress",
     _strain_short("A ten-year-old boy in a green long-sleeve shirt and denim trousers"),
     "A heavy middle-aged woman wearing a floral A-line maxi dress",
