@@ -310,7 +310,8 @@ def test_an_elbow_seam_mitres_a_long_sleeve_along_the_arm(bodies):
     body = bodies["average"]
     sizes = body_sizes(body)
     info = find_template("longsleeve", ())
-    pattern = designs.top(sizes, "longsleeve", "upper", designs.checked_design("longsleeve", info.design, {"elbow_seam": 1}))
+    plain = {"princess": 0}  # the bodice in a front and a back: this test is about the sleeve
+    pattern = designs.top(sizes, "longsleeve", "upper", designs.checked_design("longsleeve", info.design, {**plain, "elbow_seam": 1}))
     assert [p.name for p in pattern.panels] == ["front", "back", "sleeve", "forearm"]
     for seam in pattern.seams:
         a, b = pattern.panel(seam.a[0]).edge(seam.a[1]), pattern.panel(seam.b[0]).edge(seam.b[1])
@@ -331,12 +332,12 @@ def test_an_elbow_seam_mitres_a_long_sleeve_along_the_arm(bodies):
         assert np.linalg.norm(upper - lower, axis=1).max() < 0.008, edge  # a straight cut: 36 mm apart
     strain = {}
     for seam in (0, 1):
-        shirt = build_garment("longsleeve", body, {"elbow_seam": seam})
+        shirt = build_garment("longsleeve", body, {**plain, "elbow_seam": seam})
         assert len(shirt.panels) == (6 if seam else 4)
         assert {label: len(loops) for label, loops in shirt.boundaries.items()} == {"neck": 1, "hem": 1, "cuff_left": 1, "cuff_right": 1}
         strain[seam] = flattened_pattern(shirt)[1].strain_p95
     assert strain[1] < 0.7 * strain[0], strain
-    elbow_length = designs.checked_design("longsleeve", info.design, {"elbow_seam": 1, "sleeve": "elbow"})
+    elbow_length = designs.checked_design("longsleeve", info.design, {**plain, "elbow_seam": 1, "sleeve": "elbow"})
     assert [p.name for p in designs.top(sizes, "longsleeve", "upper", elbow_length).panels] == ["front", "back", "sleeve"]
     with pytest.raises(InvalidParameterError, match="elbow_seam"):
         build_garment("longsleeve", body, {"elbow_seam": 2})
