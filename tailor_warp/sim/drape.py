@@ -41,6 +41,7 @@ import time
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import warp as wp
@@ -49,6 +50,9 @@ from tailor_warp.errors import InvalidParameterError, check_range
 from tailor_warp.progress import progress_bar
 from tailor_warp.sim.fabrics import Fabric, newton_cloth_params
 from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS
+
+if TYPE_CHECKING:
+    from tailor_warp.sim.scene import SceneCache
 
 log = logging.getLogger(__name__)
 
@@ -494,6 +498,7 @@ def drape(
     static_motion: float = DEFAULT_THRESHOLDS.static_motion,
     non_static_percent: float = DEFAULT_THRESHOLDS.non_static_percent,
     sewing: Sewing | None = None,
+    models: SceneCache | None = None,
 ) -> Drape:
     """Simulate ``cloths`` falling onto the body for at most ``settings.frames`` frames.
 
@@ -503,14 +508,16 @@ def drape(
     ``body_frames(s)``, when given, returns the body's vertices at drape fraction ``s`` in [0, 1]
     (a kinematic pose sequence); the collider's BVH is moved to them every substep. ``sewing``
     sews the cloths' seams first (its frames count in ``settings.frames``; the gravity ramp starts
-    after them).
+    after them). ``models`` keeps the model built for a later drape of the same meshes
+    (:class:`tailor_warp.sim.scene.SceneCache`), which then replaces its rest shapes in place.
     """
     import newton
 
     started = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught, _collector_paused():
         warnings.simplefilter("always")
-        model, body_mesh = build_model(body_vertices, body_faces, cloths, settings, device)
+        build = models.model_for if models is not None else build_model
+        model, body_mesh = build(body_vertices, body_faces, cloths, settings, device)
         solver = _solver(model, settings, [len(c.vertices) for c in cloths])
     pipeline = newton.CollisionPipeline(model, soft_contact_gap=settings.contact_gap)
     contacts = pipeline.contacts()

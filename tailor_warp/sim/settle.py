@@ -24,6 +24,7 @@ import numpy as np
 from tailor_warp.errors import InvalidParameterError, check_range
 from tailor_warp.flatten import flattened_pattern
 from tailor_warp.sim.drape import Cloth, DrapeSettings, drape
+from tailor_warp.sim.scene import SceneCache
 from tailor_warp.sim.simcheck import garment_fabric, garment_pattern
 from tailor_warp.types import Body, Garment
 from tailor_warp.uv_layout import pack_pieces
@@ -91,6 +92,7 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
     templates = [g.pattern_uv for g in garments]
     current, details = list(garments), {g.name: {} for g in garments}
     frames, settled_frames, seconds = [], [], 0.0
+    models = SceneCache()  # one Newton model for every pass: the meshes stay, their rest shapes change
     for done in range(passes):
         flattened = []
         for g, template in zip(current, templates):
@@ -99,7 +101,7 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
             details[g.name]["flatten"] = report
         cloths = [Cloth(g.name, g.vertices, g.faces, garment_fabric(g, None), pattern=garment_pattern(g)) for g in flattened]
         at_rest = dataclasses.replace(settings, gravity_ramp_frames=0) if done else settings
-        run = drape(body.vertices, body.faces, cloths, at_rest, device=device, progress=progress)
+        run = drape(body.vertices, body.faces, cloths, at_rest, device=device, progress=progress, models=models)
         seconds += run.seconds
         frames.append(run.frames)
         settled_frames.append(run.settled_frame)
