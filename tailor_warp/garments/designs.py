@@ -74,8 +74,10 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
     """A bodice front and back cut on the fold, with optional set-in sleeves.
 
     With ``princess`` a bodice reaching below the waist is cut in centre and side panels
-    (:func:`_princess_bodice`; a shorter one, a cropped tank top, is cut without), the sleeve's cap cut to match (:func:`_cap_to_armholes`); with ``elbow_seam`` a sleeve past the elbow
-    is cut there (:func:`_sleeve`). ``hem_y`` overrides the design's length (a jumpsuit's bodice ends at its waist seam).
+    (:func:`_princess_bodice`; a shorter one, a cropped tank top, is cut without), the sleeve's cap
+    cut to match (:func:`_cap_to_armholes`); with ``elbow_seam`` a sleeve past the elbow is cut there
+    (:func:`_sleeve`). ``hem_y`` overrides the design's length (a jumpsuit's bodice ends at its waist
+    seam).
     """
     h = sizes.heights
     ease = design["ease"]
@@ -136,8 +138,8 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
         # the armhole, in one piece or two (princess seams), takes the sleeve's cap
         armholes = {key: edge for key, edge in boundaries.items() if edge == "armhole"}
         boundaries = {key: edge for key, edge in boundaries.items() if edge != "armhole"}
-        hole = {side: sum(p.edge(e).length() for p in panels for n, e in armholes if n == p.name and n.startswith(side))
-                for side in ("front", "back")}
+        named = {p.name: p for p in panels}
+        hole = {side: sum(named[n].edge(e).length() for n, e in armholes if n.startswith(side)) for side in ("front", "back")}
         sleeves = _sleeve(sizes, hole["front"], hole["back"], bicep, sleeve, design)
         cap, cap_seams = _cap_to_armholes(sleeves[0], panels)
         panels += [cap, *sleeves[1:]]
@@ -263,8 +265,8 @@ def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sle
 
     The panel's centre line runs along the top of the arm; seen from outside, the back of the arm
     is at +u. The cap height is solved (bisection) so a cap half is as long as its armhole half.
-    A sleeve reaching past the elbow is cut there in two when the design's ``elbow_seam`` is on
-    (:func:`_elbow_cut`).
+    A sleeve reaching past the elbow is cut there in two when the design's ``elbow_seam`` is on:
+    an upper piece and a forearm piece, along the mitre of :func:`_elbow_reach` (:func:`_elbow_curve`).
     """
     half_w = 0.5 * bicep
     shoulder, elbow, _ = sizes.arm_axis
