@@ -300,7 +300,8 @@ def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sle
     back_lower, back_upper = _split(_as_curve(back), t, "underarm_back", "underarm_back")
     front_upper, front_lower = _split(_as_curve(front), 1.0 - t, "underarm_front", "underarm_front")
     u_elbow = float(back_upper.start[0])
-    # the upper piece reaches past the elbow at the back of the arm (the bend's outside), the forearm piece at the front
+    # both pieces reach past the elbow's level at the back of the arm (the bend's outside, the longer way round) and
+    # stop short of it at the front: each is cut along the mitre on its own bone
     upper_edges = [*_elbow_curve(u_elbow, v_elbow, reach), back_upper, *cap, front_upper]
     lower_edges = [line("cuff", (-hw, v_cuff), (hw, v_cuff)), back_lower, *_reversed(_elbow_curve(u_elbow, v_elbow, -reach)), front_lower]
     place = lambda bone: Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths, bone=bone)
