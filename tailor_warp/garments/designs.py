@@ -221,10 +221,13 @@ def _cap_to_armholes(sleeve: Panel, bodice: list[Panel]) -> tuple[Panel, list[Se
     named = {p.name: p for p in bodice}
     edges, seams = [], []
     for e in sleeve.edges:
-        side = e.name.removeprefix("cap_")
-        if e.name not in ("cap_front", "cap_back") or f"{side}_side" not in named:
+        if e.name not in ("cap_front", "cap_back"):
             edges.append(e)
-            seams += [Seam(("sleeve", e.name), (side, "armhole"))] if e.name in ("cap_front", "cap_back") else []
+            continue
+        side = e.name.removeprefix("cap_")
+        if f"{side}_side" not in named:  # no princess seams: the cap half takes the whole armhole half
+            edges.append(e)
+            seams.append(Seam(("sleeve", e.name), (side, "armhole")))
             continue
         lower = named[f"{side}_side"].edge("armhole_lower").length()
         # cap_back runs from the underarm up to the crown, cap_front from the crown down to the underarm
@@ -296,22 +299,15 @@ def _sleeve(sizes: Sizes, front_hole: float, back_hole: float, bicep: float, sle
     if not design.get("elbow_seam", 0.0) or v_elbow - reach < v_cuff + ELBOW_SEAM_CLEARANCE:
         edges = [line("cuff", (-hw, v_cuff), (hw, v_cuff)), back, *cap, front]
         return [Panel("sleeve", edges, Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths))]
-    t = (v_elbow - v_cuff) / -v_cuff  # of the underarm lines, from the cuff up
-    back_lower, back_upper = _split(_as_curve(back), t, "underarm_back", "underarm_back")
-    front_upper, front_lower = _split(_as_curve(front), 1.0 - t, "underarm_front", "underarm_front")
-    u_elbow = float(back_upper.start[0])
+    u_elbow = float(np.interp(v_elbow, [v_cuff, 0.0], [hw, half_w]))  # the underarm lines' half width at the elbow
+    back_lower, back_upper = line("underarm_back", back.start, (u_elbow, v_elbow)), line("underarm_back", (u_elbow, v_elbow), back.end)
+    front_upper, front_lower = line("underarm_front", front.start, (-u_elbow, v_elbow)), line("underarm_front", (-u_elbow, v_elbow), front.end)
     # both pieces reach past the elbow's level at the back of the arm (the bend's outside, the longer way round) and
     # stop short of it at the front: each is cut along the mitre on its own bone
     upper_edges = [*_elbow_curve(u_elbow, v_elbow, reach), back_upper, *cap, front_upper]
     lower_edges = [line("cuff", (-hw, v_cuff), (hw, v_cuff)), back_lower, *_reversed(_elbow_curve(u_elbow, v_elbow, -reach)), front_lower]
     place = lambda bone: Placement("arm", "center", 0.25, v0=base, levels=levels, girths=girths, bone=bone)
     return [Panel("sleeve", upper_edges, place("upper")), Panel("forearm", lower_edges, place("lower"))]
-
-
-def _as_curve(edge: Edge) -> Edge:
-    """A straight ``edge`` as the cubic Bézier along it (for :func:`_split`)."""
-    a, d = edge.controls[0], edge.controls[-1]
-    return curve(edge.name, a, a + (d - a) / 3.0, a + 2.0 * (d - a) / 3.0, d)
 
 
 def _reversed(edges: list[Edge]) -> list[Edge]:

@@ -2,7 +2,7 @@
 
 The settle drapes the same garments several times, each time on a pattern flattened again from the
 last drape's shape (:func:`tailor_warp.sim.settle.settle`). Building the Newton model is most of a
-drape's host time (Python lists through ``ModelBuilder``: about 1.2 s for two garments), and between
+drape's host time (Python lists through ``ModelBuilder``; figures in ``benchmarks/README.md``), and between
 passes only the particles' positions and the arrays Style3D derives from the rest shape change. So the
 next pass puts those into the model it has (computed by Newton's own ``style3d`` helpers, as
 ``add_cloth_mesh`` computes them) and builds the solver again, which re-runs its precompute.
@@ -16,6 +16,7 @@ import numpy as np
 import warp as wp
 
 from tailor_warp.sim.drape import Cloth, DrapeSettings, build_model
+from tailor_warp.sim.fabrics import Fabric
 
 # the settings build_model reads; the others (frames, gravity ramp, iterations...) only steer a drape
 MODEL_SETTINGS = ("solver", "contact_ke", "contact_kd", "particle_radius")
@@ -30,7 +31,7 @@ class Scene:
     body_vertices: np.ndarray
     body_faces: np.ndarray
     faces: list[np.ndarray]
-    fabrics: list[object]
+    fabrics: list[Fabric]
     settings: tuple
     device: str
 
