@@ -275,6 +275,18 @@ def test_princess_seams_split_a_bodice_into_centre_and_side_panels(bodies):
     for seam in pattern.seams:
         a, b = pattern.panel(seam.a[0]).edge(seam.a[1]), pattern.panel(seam.b[0]).edge(seam.b[1])
         assert a.length() == pytest.approx(b.length(), rel=1e-9), seam
+    # the seam meets the armhole where the design says, at that parameter of the uncut armhole's cubic
+    # (Bernstein form here, de Casteljau in the code); outside its range the parameter is refused
+    plain = designs.top(sizes, "dress_sheath", "full", designs.checked_design("dress_sheath", info.design, {"princess": 0}))
+    p0, p1, p2, p3 = plain.panel("front").edge("armhole").controls
+    for t in (0.45, 0.65):
+        cut = designs.top(sizes, "dress_sheath", "full",
+                          designs.checked_design("dress_sheath", info.design, {"princess": 1, "princess_armhole": t}))
+        bernstein = (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * p1 + 3 * (1 - t) * t ** 2 * p2 + t ** 3 * p3
+        np.testing.assert_allclose(cut.panel("front").edge("princess_upper").end, bernstein, atol=1e-12)
+        np.testing.assert_allclose(cut.panel("front_side").edge("armhole_lower").end, bernstein, atol=1e-12)
+    with pytest.raises(InvalidParameterError, match="princess_armhole"):
+        designs.checked_design("dress_sheath", info.design, {"princess_armhole": 0.9})
     strain = {}
     for princess in (0, 1):
         dress = build_garment("dress_sheath", body, {"princess": princess})

@@ -22,10 +22,9 @@ from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, 
 from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
 
-# princess seams: at this share of a half bodice panel's width from the centre below the waist,
-# meeting the armhole this far along it from the underarm
+# princess seams: at this share of a half bodice panel's width from the centre below the waist (where
+# they meet the armhole is the design's ``princess_armhole``)
 PRINCESS_SHARE = 0.5
-PRINCESS_ARMHOLE_T = 0.45
 # an elbow seam leaves the forearm piece at least this long [m] where it is shortest
 ELBOW_SEAM_CLEARANCE = 0.04
 CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
@@ -126,7 +125,7 @@ def top(sizes: Sizes, name: str, category: str, design: dict, hem_y: float | Non
     back_edges = half(design["back_neckline"], back=True)
     # princess seams follow the side seam's curve below the waist: a top ending above it is cut without them
     if design.get("princess", 0.0) and hem_y < waist_y - 0.05:
-        panels, seams, boundaries = _princess_bodice(front_edges, back_edges, levels, girths, waist_y)
+        panels, seams, boundaries = _princess_bodice(front_edges, back_edges, levels, girths, waist_y, design["princess_armhole"])
     else:
         front = Panel("front", front_edges, Placement("torso", "center", 0.0, levels=levels, girths=girths), fold="fold")
         back = Panel("back", back_edges, Placement("torso", "center", 0.5, levels=levels, girths=girths), fold="fold")
@@ -159,7 +158,7 @@ def _split(edge: Edge, t: float, first: str, second: str) -> tuple[Edge, Edge]:
 
 
 def _princess_bodice(front_edges: list[Edge], back_edges: list[Edge], levels: np.ndarray, girths: np.ndarray,
-                     waist_y: float) -> tuple[list[Panel], list[Seam], dict]:
+                     waist_y: float, armhole_t: float) -> tuple[list[Panel], list[Seam], dict]:
     """A bodice with princess seams: each half panel cut, from the hem up into its armhole,
     into a centre panel on the fold and a one-sided side panel.
 
@@ -167,14 +166,15 @@ def _princess_bodice(front_edges: list[Edge], back_edges: list[Edge], levels: np
     curvature across a quarter of the body) are split between two narrower panels, as the pencil
     skirt's gores split them. Below the waist the seam is the side seam's curve at
     :data:`PRINCESS_SHARE` of its distance from the fold, so each panel keeps its share of the width at
-    every level (the hips' included); above, it curves into the armhole, meeting it at
-    :data:`PRINCESS_ARMHOLE_T` along it. Both panels take the same curve, so its two sides have one
-    length.
+    every level (the hips' included); above, it curves into the armhole, meeting it at parameter
+    ``armhole_t`` of the armhole's curve from the underarm: higher, the centre panel narrows over the
+    upper chest, where a heavy top's weight shears it. Both panels take the same curve, so its two
+    sides have one length.
     """
     def cut(edges: list[Edge], back: bool) -> tuple[list[Edge], list[Edge]]:
         edges = _flip(edges) if back else edges  # drawn as a front, flipped back at the end
         named = {e.name: e for e in edges}
-        lower, upper = _split(named["armhole"], PRINCESS_ARMHOLE_T, "armhole_lower", "armhole")
+        lower, upper = _split(named["armhole"], armhole_t, "armhole_lower", "armhole")
         meet = lower.end
         hem = named["hem"]
         seam_lower = Edge("princess_lower", named["side_lower"].controls * [PRINCESS_SHARE, 1.0])
@@ -581,7 +581,7 @@ def _pattern_neck_depth(sizes: Sizes, neckline: float | str, neck_width: float) 
 
 
 RANGES = {
-    "gores": (2.0, 16.0), "princess": (0.0, 1.0), "elbow_seam": (0.0, 1.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
+    "gores": (2.0, 16.0), "princess": (0.0, 1.0), "princess_armhole": (0.2, 0.8), "elbow_seam": (0.0, 1.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
     "back_neckline": (0.0, 0.3), "neck_width": (-0.02, 0.12), "strap_width": (0.0, 0.15), "length_offset": (-0.4, 0.4),
     "waist_shaping": (0.0, 1.0), "armhole_depth": (0.1, 0.35), "rise_drop": (-0.05, 0.2), "crotch_drop": (0.0, 0.12),
 }
