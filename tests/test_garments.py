@@ -355,6 +355,51 @@ def test_an_elbow_seam_mitres_a_long_sleeve_along_the_arm(bodies):
         build_garment("longsleeve", body, {"elbow_seam": 2})
 
 
+def test_a_circle_skirt_hangs_in_flutes_that_keep_its_pattern(bodies):
+    """A cone skirt spreading wider than a cone that clears the hips is placed in flutes: every ring of
+    its annulus keeps its length in 3D (an isometric wrap along the rings), the hem hangs at the
+    design's hem height, its mean radius is the hanging cone's, far inside the lampshade the smooth
+    cone would stand out to, and it waves in and out around that. An A-line skirt stays a smooth
+    cone: every point at radius spread x rho from the axis."""
+    from tailor_warp.garments import designs
+    from tailor_warp.garments.placement import place_panel
+    from tailor_warp.garments.sizing import body_sizes
+    from tailor_warp.template_library import find_template
+
+    sizes = body_sizes(bodies["average"])
+    info = find_template("skirt_circle", ())
+    design = designs.checked_design("skirt_circle", info.design, {})
+    front = designs.skirt(sizes, "skirt_circle", "lower", design).panel("front")
+    pl = front.placement
+    outline = np.concatenate([e.dense()[:-1] for e in front.edges])
+    hem_edge, waist_edge = front.edge("hem"), front.edge("waist")
+    rho_hem = np.linalg.norm(hem_edge.start - [0.0, pl.apex])
+    rho_top = np.linalg.norm(waist_edge.start - [0.0, pl.apex])
+    axis_z = sizes.torso_at(np.array([pl.apex_height]))[3][0]
+    for rho in np.linspace(rho_top, rho_hem, 5):
+        alpha = np.linspace(0.0, 2.0 * np.pi * pl.spread / 4.0, 400)  # the half panel's arc at this radius
+        ring = np.stack([rho * np.sin(alpha), pl.apex - rho * np.cos(alpha)], axis=1)
+        placed = place_panel(front, ring, outline, sizes)
+        length_3d = np.linalg.norm(np.diff(placed, axis=0), axis=1).sum()
+        assert length_3d == pytest.approx(rho * alpha[-1], rel=5e-3), rho
+    hem = place_panel(front, hem_edge.resampled(400), outline, sizes)
+    # the hem edge is a cubic through the arc (within 0.03 % of it), so its height wavers by microns
+    assert hem[:, 1] == pytest.approx(designs.hem_height(sizes, design["length"], design["length_offset"]), abs=1e-4)
+    radius = np.hypot(hem[:, 0], hem[:, 2] - axis_z)
+    slant = rho_hem - rho_top
+    assert radius.mean() == pytest.approx(pl.spread * rho_top + designs.HANG_SPREAD * slant, rel=0.05)
+    assert radius.mean() < 0.75 * pl.spread * rho_hem  # the smooth cone's hem radius
+    assert radius.max() - radius.min() > 0.05  # flutes, m from crest to trough
+    aline = designs.checked_design("skirt_aline", find_template("skirt_aline", ()).design, {})
+    a_front = designs.skirt(sizes, "skirt_aline", "lower", aline).panel("front")
+    a_outline = np.concatenate([e.dense()[:-1] for e in a_front.edges])
+    points = a_front.edge("hem").resampled(50)
+    placed = place_panel(a_front, points, a_outline, sizes)
+    rho = np.linalg.norm(points - [0.0, a_front.placement.apex], axis=1)
+    a_axis_z = sizes.torso_at(np.array([a_front.placement.apex_height]))[3][0]
+    np.testing.assert_allclose(np.hypot(placed[:, 0], placed[:, 2] - a_axis_z), a_front.placement.spread * rho, rtol=1e-9)
+
+
 # ----------------------------------------------------------------------------- design parameters
 
 def _loop_height(garment, label: str) -> float:

@@ -10,9 +10,9 @@ since the dresses' princess seams, the hoodie prompt since the hoodie's elbow an
 (2026-12-25, benchmarks/README.md); the boy's long-sleeve shirt is READY since then as well, his
 trousers are not. The short ones are strict xfails that expect exactly that failure: any other failed
 check, a fit failure or a validation error still fails the test, and a fix shows up as XPASS. The tank
-top and circle skirt prompt fails that way today: its circle skirt also misses other checks (at 8d62da4
-static equilibrium; at d1ba36b Newton's mesh check, two 4.1-degree triangles in a settled fold), so the
-test fails until the circle skirt is fixed.
+top and circle skirt prompt is one of them since the circle skirt hangs in flutes (it missed other checks
+as a cone: static equilibrium, Newton's mesh check); its skirt's worst triangle, at the front of the
+waistband over the tucked-in top, strains 8.7 %.
 """
 
 from __future__ import annotations

@@ -28,7 +28,12 @@ PRINCESS_SHARE = 0.5
 # an elbow seam leaves the forearm piece at least this long [m] where it is shortest
 ELBOW_SEAM_CLEARANCE = 0.04
 CONE_FLARE = 1.25  # skirts flared at least this much are cut as cones
-MAX_SPREAD = 0.95  # a cone flatter than this would stand out from the body like a disc
+MAX_SPREAD = 0.95  # of a full circle: the most an annulus skirt's panels, laid side by side, may take
+# a cone skirt spreading more than this (radius per meter of slant) hangs in flutes from a cone of this
+# spread, which clears the hips, rather than standing out as a lampshade: soft fabric on a steep cone
+# cannot buckle into folds at a cloth mesh's resolution, so the folds are placed and the drape finishes them
+HANG_SPREAD = 0.3
+FLUTE_WIDTH = 0.16  # m of the mean hem circumference per flute
 # a waistband is cut this much over the body's girth where it sits (a finger slides under it): the
 # body widens below it, so the band holds the garment up; a looser one slides down to the hips
 WAISTBAND_EASE = 0.02
@@ -493,12 +498,17 @@ def _arc(name: str, rho: float, a0: float, a1: float, apex: float) -> Edge:
 
 
 def _flared_skirt(name: str, category: str, design: dict, top_y: float, hem_y: float, hip_y: float, waist: float, hip: float) -> Pattern:
-    """Quarter-annulus pieces of a cone from the waist, wide enough to clear the hips."""
+    """Quarter-annulus pieces of a cone from the waist, wide enough to clear the hips; one wider than
+    :data:`HANG_SPREAD` is cut long enough to reach the hem hanging in flutes."""
     drop, hip_drop = top_y - hem_y, max(top_y - hip_y, 0.05)
     hem = max(hip * design["flare"], waist + (hip - waist) * drop / hip_drop)
     # slant length and spread of the cone whose vertical length is `drop`
     radial = (hem - waist) / (2.0 * np.pi)
     slant = float(np.hypot(drop, radial))
+    hang, flutes = radial / slant, 0
+    if hang > HANG_SPREAD:
+        hang, slant = HANG_SPREAD, drop / np.sqrt(1.0 - HANG_SPREAD**2)
+        flutes = max(4, round(2.0 * np.pi * (waist / (2.0 * np.pi) + hang * slant) / FLUTE_WIDTH))
     spread = min(radial / slant, MAX_SPREAD)
     angle = 2.0 * np.pi * spread / 4.0  # of a half panel, in the flat pattern
     rho_w = waist / (4.0 * angle)
@@ -510,7 +520,8 @@ def _flared_skirt(name: str, category: str, design: dict, top_y: float, hem_y: f
         _arc("waist", rho_w, angle, 0.0, apex),
         line("fold", (0.0, top_y), (0.0, apex - rho_h)),
     ]
-    common = {"part": "torso", "anchor": "cone", "apex": apex, "apex_height": top_y + rho_w * np.sqrt(1.0 - spread**2), "spread": spread}
+    common = {"part": "torso", "anchor": "cone", "apex": apex, "apex_height": top_y + rho_w * np.sqrt(1.0 - spread**2), "spread": spread,
+              "hang": min(hang, spread), "flutes": flutes, "top_rho": rho_w}
     front = Panel("front", edges, Placement(turn=0.0, **common), fold="fold")
     back = Panel("back", _flip(edges), Placement(turn=0.5, **common), fold="fold")
     seams = [Seam(("front", "side"), ("back", "side"))]

@@ -87,7 +87,12 @@ class Placement:
 
     ``anchor="cone"``: the panel is a piece of an annulus around the point (0, ``apex``) and
     wraps, exactly, a cone around the torso axis whose tip is at height ``apex_height`` and whose
-    radius grows by ``spread`` per meter of slant (a flared skirt); u = 0 sits at ``turn``.
+    radius grows by ``spread`` per meter of slant (a flared skirt); u = 0 sits at ``turn``. With
+    ``flutes`` the panel hangs in that many folds around the body instead: each ring of the
+    annulus (radius ``rho`` about the apex) keeps its length on a wavy ring whose mean radius grows
+    only by ``hang`` per meter of slant below the top edge (at radius ``top_rho``), and the rings
+    drop by the slant that slope leaves, so a skirt cut wider than a cone that clears the hips
+    hangs as fabric does.
 
     An arm panel follows the arm's axis bent at the elbow; with ``bone`` ``"upper"`` (``"lower"``)
     it follows the upper arm's (forearm's) straight line past the elbow instead: the two pieces of
@@ -108,6 +113,9 @@ class Placement:
     apex: float = 0.0
     apex_height: float = 0.0
     spread: float = 0.0
+    hang: float = 0.0
+    flutes: int = 0
+    top_rho: float = 0.0
     bone: str = ""
 
 

@@ -155,15 +155,50 @@ def _limb(center: np.ndarray, tangent: np.ndarray, s: np.ndarray, girth: np.ndar
 
 
 def _cone(sizes: Sizes, pl: Placement, points: np.ndarray) -> np.ndarray:
-    """The isometric wrap of an annulus piece around the cone of ``pl`` (see Placement)."""
+    """The wrap of an annulus piece around the cone of ``pl``, isometric, or fluted (see Placement)."""
     rel = points - [0.0, pl.apex]
     rho = np.linalg.norm(rel, axis=1)
     alpha = np.arctan2(rel[:, 0], -rel[:, 1])  # 0 straight down the fold, positive toward +u
     k = pl.spread
-    theta = 2.0 * np.pi * pl.turn + alpha / k
-    y = pl.apex_height - rho * np.sqrt(1.0 - k * k)
+    theta = np.angle(np.exp(1j * (2.0 * np.pi * pl.turn + alpha / k)))  # in [-pi, pi], 0 at the front
     _, _, _, cz = sizes.torso_at(np.array([pl.apex_height]))
-    return np.stack([k * rho * np.sin(theta), y, cz[0] + k * rho * np.cos(theta)], axis=1)
+    if not pl.flutes:
+        y = pl.apex_height - rho * np.sqrt(1.0 - k * k)
+        return np.stack([k * rho * np.sin(theta), y, cz[0] + k * rho * np.cos(theta)], axis=1)
+    below = np.maximum(rho - pl.top_rho, 0.0)
+    y = pl.apex_height - pl.top_rho * np.sqrt(1.0 - k * k) - below * np.sqrt(1.0 - pl.hang**2)
+    mean = k * pl.top_rho + pl.hang * below
+    radius, theta = _fluted_ring(mean, k * rho, pl.flutes, theta)
+    return np.stack([radius * np.sin(theta), y, cz[0] + radius * np.cos(theta)], axis=1)
+
+
+def _fluted_ring(mean: np.ndarray, radius: np.ndarray, flutes: int, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where points at angles ``theta`` (N,) of circles of ``radius`` (N,) land on wavy rings
+    ``r(phi) = mean + a cos(flutes phi)`` as long as those circles: (radius on the ring, phi), each
+    point as far along its ring (by arc length from phi = 0) as it was along its circle.
+
+    Each ring's amplitude ``a`` (0 where ``mean >= radius``) is found by bisection on the ring's
+    length, summed over :data:`_PHI`; ``a < mean``, so a ring never passes through its axis.
+    """
+    dphi = np.diff(_PHI)
+
+    def lengths(a: np.ndarray) -> np.ndarray:  # (N, len(_PHI)) arc length from phi = 0
+        r = mean[:, None] + a[:, None] * np.cos(flutes * _PHI)
+        dr = -flutes * a[:, None] * np.sin(flutes * _PHI)
+        speed = np.hypot(r, dr)
+        return np.concatenate([np.zeros((len(a), 1)), np.cumsum(0.5 * (speed[:, 1:] + speed[:, :-1]) * dphi, axis=1)], axis=1)
+
+    target = 2.0 * np.pi * radius
+    low, high = np.zeros_like(mean), np.where(mean < radius, 0.95 * mean, 0.0)
+    for _ in range(40):
+        mid = 0.5 * (low + high)
+        short = lengths(mid)[:, -1] < target
+        low, high = np.where(short, mid, low), np.where(short, high, mid)
+    a = 0.5 * (low + high)
+    along = lengths(a)
+    walked = np.abs(theta) / (2.0 * np.pi) * along[:, -1]
+    phi = np.array([np.interp(w, s, _PHI) for w, s in zip(walked, along)])
+    return mean + a * np.cos(flutes * phi), np.sign(theta) * phi
 
 
 def place_panel(panel: Panel, points: np.ndarray, outline: np.ndarray, sizes: Sizes) -> np.ndarray:
