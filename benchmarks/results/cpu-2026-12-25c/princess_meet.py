@@ -14,6 +14,6 @@ meet = float(sys.argv.pop(1))
 drawn = designs.top
 designs.FAMILIES["top"] = lambda sizes, name, category, design, hem_y=None: drawn(sizes, name, category, design | {"princess_armhole": meet}, hem_y)
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-import settle_matrix  # noqa: E402
+import settle_matrix
 
 settle_matrix.main()
