@@ -59,12 +59,15 @@ def same(a: np.ndarray, b: np.ndarray) -> bool:
 def test_a_kept_model_with_new_rest_shapes_equals_a_fresh_build():
     cloths = [grid(9, 0.02, "a", "cotton"), grid(6, 0.03, "b", "denim")]
     models = SceneCache()
-    first, _ = models.model_for(*BODY, cloths, SETTINGS, "cpu")
+    first, _ = models.model_for(*BODY, cloths, replace(SETTINGS, friction_scale=0.0), "cpu")  # as the settle's first pass
     again = [moved(c, seed) for seed, c in enumerate(cloths)]
     kept, _ = models.model_for(*BODY, again, replace(SETTINGS, gravity_ramp_frames=0), "cpu")
-    assert kept is first  # the drape settings that only steer a drape do not force a build
-    fresh = arrays(build_model(*BODY, again, SETTINGS, "cpu")[0])
-    updated = arrays(kept)
+    assert kept is first  # the drape settings that only steer a drape, and the friction, do not force a build
+    fresh_model = build_model(*BODY, again, SETTINGS, "cpu")[0]
+    fresh, updated = arrays(fresh_model), arrays(kept)
+    # the body friction is the fabrics' again (cotton 0.45, denim 0.5), not the first pass's 0
+    assert kept.soft_contact_mu == pytest.approx(fresh_model.soft_contact_mu) == pytest.approx(0.475)
+    np.testing.assert_allclose(updated["shape_material_mu"], 0.475, rtol=1e-6)
     assert updated.keys() == fresh.keys()
     # Newton's 3D rest angles and lengths come from the build's positions (Style3D reads neither: its membrane
     # rests on the pattern, its bending flat); shape_source_ptr holds the address of each build's own body mesh

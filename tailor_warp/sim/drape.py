@@ -138,6 +138,9 @@ class DrapeSettings:
     # air damping [1/s] on particle velocities: a quasi-static drape check wants the rest state,
     # and real cloth is strongly damped by air and its own friction
     air_damping: float = 3.0
+    # scale of the fabrics' friction against the body: the settle's first pass drapes with 0, so a
+    # garment slides to where the body's shape holds it (see tailor_warp.sim.settle)
+    friction_scale: float = 1.0
     # collision radius of each particle [m]: a few mm, like a garment's thickness plus air; Newton's
     # 0.1 m default would hold the cloth a hand's width off the body
     particle_radius: float = 0.003
@@ -189,6 +192,7 @@ class DrapeSettings:
         check_range("drape setting", "explosion_speed", self.explosion_speed, 0.1, 1e6)
         check_range("drape setting", "gravity_ramp_frames", self.gravity_ramp_frames, 0, 100_000)
         check_range("drape setting", "air_damping", self.air_damping, 0.0, 1e4)
+        check_range("drape setting", "friction_scale", self.friction_scale, 0.0, 10.0)
         check_range("drape setting", "self_contact_detections", self.self_contact_detections, 1, 2)
         check_range("drape setting", "self_contact_interval", self.self_contact_interval, 1, 1000)
         check_range("drape setting", "settle_frames", self.settle_frames, 1, 100_000)
@@ -287,6 +291,12 @@ def mean_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(lengths.mean())
 
 
+def body_friction(cloths: list[Cloth], settings: DrapeSettings) -> float:
+    """The Coulomb coefficient of every contact with the body: the cloths' mean (Newton takes one per
+    model), times ``settings.friction_scale``."""
+    return float(np.mean([c.fabric.friction for c in cloths])) * settings.friction_scale
+
+
 def build_model(body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[Cloth], settings: DrapeSettings, device: str):
     """The finalized Newton model: the body mesh on the static body (-1) and each cloth after it."""
     import newton
@@ -294,7 +304,7 @@ def build_model(body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[
     builder = newton.ModelBuilder(up_axis=newton.Axis.Y)  # Newton's default is Z up; ours is Y
     if settings.solver == "style3d":
         newton.solvers.SolverStyle3D.register_custom_attributes(builder)
-    friction = float(np.mean([c.fabric.friction for c in cloths]))
+    friction = body_friction(cloths, settings)
     shape_cfg = newton.ModelBuilder.ShapeConfig(ke=settings.contact_ke, kd=settings.contact_kd, mu=friction)
     body_mesh = newton.Mesh(
         np.asarray(body_vertices, dtype=np.float32), np.asarray(body_faces, dtype=np.int32).ravel(), compute_inertia=False

@@ -15,10 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from tailor_warp.sim.drape import Cloth, DrapeSettings, build_model
+from tailor_warp.sim.drape import Cloth, DrapeSettings, body_friction, build_model
 from tailor_warp.sim.fabrics import Fabric
 
-# the settings build_model reads; the others (frames, gravity ramp, iterations...) only steer a drape
+# the settings build_model reads but the friction (put in place); the others (frames, gravity ramp,
+# iterations...) only steer a drape
 MODEL_SETTINGS = ("solver", "contact_ke", "contact_kd", "particle_radius")
 
 
@@ -48,12 +49,18 @@ class SceneCache:
 
     def model_for(self, body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[Cloth], settings: DrapeSettings,
                   device: str) -> tuple[object, object]:
-        """(model, body mesh) of ``cloths`` on the body: the kept model with their positions and rest shapes
-        put in where it holds the same meshes, fabrics and body under the same model settings (Style3D, every
-        cloth with a pattern, no degenerate pattern triangle, which Newton would drop); else a new build."""
+        """(model, body mesh) of ``cloths`` on the body: the kept model with their positions, rest shapes and
+        body friction put in where it holds the same meshes, fabrics and body under the same model settings
+        (Style3D, every cloth with a pattern, no degenerate pattern triangle, which Newton would drop); else a
+        new build."""
         scene = self.scene
         if scene is not None and _same_meshes(scene, body_vertices, body_faces, cloths, settings, device) \
                 and _rest_in_place(scene, cloths):
+            friction = body_friction(cloths, settings)
+            scene.model.soft_contact_mu = friction
+            # the body is the model's one shape; its static coefficient is the same one (none is set)
+            scene.model.shape_material_mu.fill_(friction)
+            scene.model.shape_material_mu_static.fill_(friction)
             return scene.model, scene.body_mesh
         model, body_mesh = build_model(body_vertices, body_faces, cloths, settings, device)
         self.scene = Scene(model, body_mesh, np.array(body_vertices, copy=True), np.array(body_faces, copy=True),

@@ -8,7 +8,11 @@ then static for ``settle_frames`` and verified over ``verify_frames`` more), for
 ``SETTLE_FRAMES`` frames; then it flattens the patterns again from that rest shape and drapes
 again (``SETTLE_PASSES`` in all). The first pass ramps gravity up, as every drape from a fitted
 shape does; the later ones start from a garment already resting under its weight, so they begin at
-full gravity (a ramp would unload it and let it spring back first). Where the fabric has slack it
+full gravity (a ramp would unload it and let it spring back first). The first pass also drapes
+without friction against the body: a garment the fit left where friction alone holds it (a
+waistband longer than the waist it sits on) slides to where the body's shape holds it, instead of
+stopping short under the static rule and creeping on in every later drape; the later passes have
+the fabrics' friction. Where the fabric has slack it
 folds; where the fit left it curved in a way the pattern cannot sew, it relaxes. The last frame
 becomes the garment's ``vertices``; the fitted shape stays in ``fitted_vertices``.
 """
@@ -100,8 +104,8 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
             flattened.append(g)
             details[g.name]["flatten"] = report
         cloths = [Cloth(g.name, g.vertices, g.faces, garment_fabric(g, None), pattern=garment_pattern(g)) for g in flattened]
-        at_rest = dataclasses.replace(settings, gravity_ramp_frames=0) if done else settings
-        run = drape(body.vertices, body.faces, cloths, at_rest, device=device, progress=progress, models=models)
+        this_pass = dataclasses.replace(settings, gravity_ramp_frames=0) if done else dataclasses.replace(settings, friction_scale=0.0)
+        run = drape(body.vertices, body.faces, cloths, this_pass, device=device, progress=progress, models=models)
         seconds += run.seconds
         frames.append(run.frames)
         settled_frames.append(run.settled_frame)
