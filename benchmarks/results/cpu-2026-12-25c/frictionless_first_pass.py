@@ -4,10 +4,9 @@ simcheck's re-drape with the fabric's own): does a garment that first slides to 
     python frictionless_first_pass.py --out F --templates T --bodies B
 """
 import dataclasses
+import importlib
 import sys
 from pathlib import Path
-
-import importlib
 
 settle_module = importlib.import_module("tailor_warp.sim.settle")  # the package exports the function under that name
 
