@@ -521,7 +521,7 @@ def _flared_skirt(name: str, category: str, design: dict, top_y: float, hem_y: f
         line("fold", (0.0, top_y), (0.0, apex - rho_h)),
     ]
     common = {"part": "torso", "anchor": "cone", "apex": apex, "apex_height": top_y + rho_w * np.sqrt(1.0 - spread**2), "spread": spread,
-              "hang": min(hang, spread), "flutes": flutes, "top_rho": rho_w}
+              "hang": hang, "flutes": flutes, "top_rho": rho_w}
     front = Panel("front", edges, Placement(turn=0.0, **common), fold="fold")
     back = Panel("back", _flip(edges), Placement(turn=0.5, **common), fold="fold")
     seams = [Seam(("front", "side"), ("back", "side"))]
