@@ -297,6 +297,14 @@ def body_friction(cloths: list[Cloth], settings: DrapeSettings) -> float:
     return float(np.mean([c.fabric.friction for c in cloths])) * settings.friction_scale
 
 
+def set_body_friction(model, friction: float) -> None:
+    """Put ``friction`` on every contact of ``model`` with the body: the particles' side and the body's,
+    its one shape (whose static coefficient is the same one: none is set)."""
+    model.soft_contact_mu = friction
+    model.shape_material_mu.fill_(friction)
+    model.shape_material_mu_static.fill_(friction)
+
+
 def build_model(body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[Cloth], settings: DrapeSettings, device: str):
     """The finalized Newton model: the body mesh on the static body (-1) and each cloth after it."""
     import newton
@@ -335,7 +343,7 @@ def build_model(body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[
     # the particle side of the contact material; VBD averages it with the body shape's material
     model.soft_contact_ke = settings.contact_ke
     model.soft_contact_kd = settings.contact_kd
-    model.soft_contact_mu = friction
+    set_body_friction(model, friction)
     if settings.solver == "vbd":
         _rest_on_patterns(model, cloths)
     return model, body_mesh

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from tailor_warp.sim.drape import Cloth, DrapeSettings, body_friction, build_model
+from tailor_warp.sim.drape import Cloth, DrapeSettings, body_friction, build_model, set_body_friction
 from tailor_warp.sim.fabrics import Fabric
 
 # the settings build_model reads but the friction (put in place); the others (frames, gravity ramp,
@@ -56,11 +56,7 @@ class SceneCache:
         scene = self.scene
         if scene is not None and _same_meshes(scene, body_vertices, body_faces, cloths, settings, device) \
                 and _rest_in_place(scene, cloths):
-            friction = body_friction(cloths, settings)
-            scene.model.soft_contact_mu = friction
-            # the body is the model's one shape; its static coefficient is the same one (none is set)
-            scene.model.shape_material_mu.fill_(friction)
-            scene.model.shape_material_mu_static.fill_(friction)
+            set_body_friction(scene.model, body_friction(cloths, settings))
             return scene.model, scene.body_mesh
         model, body_mesh = build_model(body_vertices, body_faces, cloths, settings, device)
         self.scene = Scene(model, body_mesh, np.array(body_vertices, copy=True), np.array(body_faces, copy=True),
