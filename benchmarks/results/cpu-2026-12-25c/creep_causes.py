@@ -100,6 +100,10 @@ for variant in variants:
         gap = trimesh.proximity.closest_point(body_mesh, p[k][np.unique(band)])[1]
         axis = p[k][top].mean(axis=0)
         hem_r = np.linalg.norm((p[k][bottom] - axis)[:, [0, 2]], axis=1).mean()
+        if k == 0:  # the body's girth where the band sits: the longest loop of its section there
+            section = body_mesh.section(plane_origin=[0.0, p[0][np.unique(band), 1].mean(), 0.0], plane_normal=[0.0, 1.0, 0.0])
+            girth = max(np.linalg.norm(np.diff(loop, axis=0), axis=1).sum() for loop in section.discrete)
+            row.append(f"body girth at the band {girth * 1e3:.1f} mm")
         row.append(f"f{k} hem r {hem_r * 1e3:.1f} mm drift {drift[k] * 1e3:5.2f} mm top dy {(p[k][top, 1] - y0[top]).mean() * 1e3:+6.2f} bottom dy "
                    f"{(p[k][bottom, 1] - y0[bottom]).mean() * 1e3:+6.2f} band {length * 1e3:.1f} mm, gap p10/50/90 "
                    f"{' '.join(f'{x * 1e3:.1f}' for x in np.percentile(gap, [10, 50, 90]))} mm")
