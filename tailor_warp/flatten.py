@@ -12,6 +12,12 @@ other. Both sides of a sewn edge are flattened from the same 3D edge, so each pa
 redrawn with its sewn edges at their 3D length (directions from the free ARAP solve; the gap this
 leaves in the closed outline is spread over the panel's open edges, a hem or a neckline, or over
 all its edges when it has none), then the interior is solved again with that outline fixed.
+
+A waistband keeps the length it was cut to (:mod:`tailor_warp.waistband`): the fit and the
+placement leave it standing off the body, longer than cut, and flattened at that length every
+flatten would loosen it further until the garment slid onto the hips. So the panels are flattened
+from the shape the band gives them drawn in to its cut length (:func:`~tailor_warp.waistband.band_drawn_in`),
+and the band's edges are then redrawn at their cut length like sewn ones.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from tailor_warp.arap import arap_uv
 from tailor_warp.mesh import principal_stretches
 from tailor_warp.sewing import garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.types import Garment
+from tailor_warp.waistband import band_drawn_in, band_edges
 
 ARAP_ITERATIONS = 60  # local-global sweeps; the panels' strain stops falling well before
 
@@ -105,20 +112,22 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
     """The pattern (T, 2) [m] flattened from ``garment.vertices``, and how it compares.
 
     ``garment.pattern_uv`` is the previous pattern: the start of every panel's solve and the
-    orientation it keeps. ``template`` is the pattern the panel areas are compared with (default:
-    the previous pattern).
+    orientation it keeps. ``template`` is the pattern the garment was cut as: the panel areas are
+    compared with it and its waistband keeps its length in it (default: the previous pattern).
     """
     if garment.pattern_uv is None:
         raise ValueError(f"garment {garment.name!r} has no pattern to flatten again")
     old = np.asarray(garment.pattern_uv, dtype=np.float64)
+    reference = old if template is None else np.asarray(template, dtype=np.float64)
     n_uv = len(old)
     sewn_into = vertex_of_uv(garment.faces, garment.uv_faces, n_uv)
-    points = np.asarray(garment.vertices, dtype=np.float64)[sewn_into]
+    points = band_drawn_in(garment, reference)[sewn_into]
     seams = garment_seams(garment)
     seam_length = {}
     for side in (seams.a, seams.b):
         for i, j in side.tolist():
             seam_length[(min(i, j), max(i, j))] = float(np.linalg.norm(points[i] - points[j]))
+    held = band_edges(garment)
     new = old.copy()
     outlines = panel_outlines(garment.uv_faces, garment.panel_of_face, len(garment.panels))
     for p in range(len(garment.panels)):
@@ -135,16 +144,18 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
         for loop in outlines[p]:
             ring = [position[int(u)] for u in loop]
             pairs = [(min(a, b), max(a, b)) for a, b in zip(loop.tolist(), np.roll(loop, -1).tolist())]
-            sewn = np.array([key in seam_length for key in pairs])
+            cut = np.array([tuple(sorted((sewn_into[a], sewn_into[b]))) in held for a, b in pairs])
+            sewn = np.array([key in seam_length for key in pairs]) | cut
             free_len = np.linalg.norm(np.roll(free[ring], -1, axis=0) - free[ring], axis=1)
+            cut_len = np.linalg.norm(np.roll(reference[loop], -1, axis=0) - reference[loop], axis=1)
             target = np.array([seam_length.get(key, length) for key, length in zip(pairs, free_len)])
+            target[cut] = cut_len[cut]
             fixed += ring
             fixed_uv.append(_redrawn_outline(free[ring], target, sewn))
         fixed_idx = np.array(fixed, dtype=np.int64)
         new[used] = arap_uv(pts, faces, fixed_idx, np.concatenate(fixed_uv), free, ARAP_ITERATIONS)
     stretches = pattern_stretches(garment.vertices, garment.faces, garment.uv_faces, new)
     strain = stretches[:, 0] - 1.0
-    reference = old if template is None else np.asarray(template, dtype=np.float64)
     before = _panel_areas(reference, garment.uv_faces, garment.panel_of_face, len(garment.panels))
     after = _panel_areas(new, garment.uv_faces, garment.panel_of_face, len(garment.panels))
     mismatch = seam_length_mismatch(new, seams)

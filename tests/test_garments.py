@@ -187,6 +187,31 @@ def _tape_measure(body, y: float) -> float:
     return float(np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum())
 
 
+@pytest.mark.parametrize("template", ["skirt_aline", "trousers"])
+def test_the_interfaced_waistband_is_the_strip_of_pattern_below_the_waist(template, built):
+    """The interfaced triangles (found along the 3D mesh) are the strip of BAND_WIDTH below the waist
+    edge measured in the flat pattern (a KD-tree of each panel's waist points): the built garment is
+    near its pattern, so the two agree but for a row of triangles at the strip's edge."""
+    from scipy.spatial import cKDTree
+
+    from tailor_warp.flatten import vertex_of_uv
+    from tailor_warp.waistband import BAND_WIDTH, interfaced_faces
+
+    g = built(template)
+    band = interfaced_faces(g)
+    waist = np.concatenate(g.boundaries["waist"])
+    on_waist = np.isin(vertex_of_uv(g.faces, g.uv_faces, len(g.pattern_uv)), waist)
+    distance = np.zeros(g.uv_faces.shape)
+    for p in range(len(g.panels)):
+        faces = g.panel_of_face == p
+        corners = np.unique(g.uv_faces[faces])
+        edge = corners[on_waist[corners]]
+        distance[faces] = cKDTree(g.pattern_uv[edge]).query(g.pattern_uv[g.uv_faces[faces]])[0]
+    assert band[distance.max(axis=1) < BAND_WIDTH - 0.006].all()
+    assert not band[distance.min(axis=1) > BAND_WIDTH + 0.006].any()
+    assert 0.8 < band.sum() / (distance.max(axis=1) < BAND_WIDTH).sum() < 1.25
+
+
 @pytest.mark.parametrize("template", ["trousers", "shorts", "skirt_pencil", "skirt_aline"])
 def test_bottoms_are_cut_to_the_body_at_the_waist_and_seat(template, bodies):
     """A waistband is cut to the body's girth where it sits plus WAISTBAND_EASE (it holds the garment

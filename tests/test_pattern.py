@@ -95,6 +95,29 @@ def test_flattening_recovers_the_pattern_that_sews_the_shape():
     assert np.ptp(front[:, 1]) == pytest.approx(H, rel=0.005) and np.ptp(front[:, 0]) == pytest.approx(W, rel=0.01)
 
 
+def test_a_waistband_keeps_its_cut_length_when_flattened_from_a_looser_shape():
+    g = tube()
+    top = np.flatnonzero(np.isclose(g.vertices[:, 1], H + 0.5))
+    g.boundaries = {"waist": [top[np.argsort(np.arctan2(g.vertices[top, 2], g.vertices[top, 0]))]]}
+    g.vertices = g.vertices * [1.06, 1.0, 1.06]  # the fit left the whole tube, band and all, 6 % wider than cut
+    pattern, _ = flattened_pattern(g)
+    for p in range(2):
+        outline = panel_outlines(g.uv_faces, g.panel_of_face, 2)[p][0]
+        ring = pattern[outline]
+        v_cut = g.pattern_uv[outline][:, 1]
+        edge = np.linalg.norm(np.roll(ring, -1, axis=0) - ring, axis=1)
+        along = {y: np.isclose(v_cut, y) & np.isclose(np.roll(v_cut, -1), y) for y in (0.0, H)}
+        # the band's edges are as long as cut; the hem keeps the 3D shape's length within 2 % (held
+        # without drawing the panel in first, the band's 6 % would all come out of the hem)
+        assert edge[along[H]].sum() == pytest.approx(W, rel=1e-6)
+        assert edge[along[0.0]].sum() == pytest.approx(1.06 * W, rel=0.02)
+    # the band is stretched against its pattern by what the fit added, the hem is not
+    strain = pattern_strain(g.vertices, g.faces, g.uv_faces, pattern)
+    tri_v = g.pattern_uv[g.uv_faces][:, :, 1].mean(axis=1)
+    assert strain[tri_v > H - H / NV].mean() == pytest.approx(0.06, abs=0.01)
+    assert strain[tri_v < H / NV].mean() < 0.02
+
+
 def test_pattern_is_stored_in_the_garment_layer_and_read_back(tmp_path):
     from pxr import Usd, UsdGeom
 

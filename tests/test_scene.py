@@ -78,7 +78,7 @@ def test_a_kept_model_with_new_rest_shapes_equals_a_fresh_build():
     assert not np.allclose(updated["tri_poses"], arrays(build_model(*BODY, cloths, SETTINGS, "cpu")[0])["tri_poses"])
 
 
-@pytest.mark.parametrize("change", ["faces", "fabric", "body", "contact", "degenerate", "vbd"])
+@pytest.mark.parametrize("change", ["faces", "fabric", "waistband", "body", "contact", "degenerate", "vbd"])
 def test_a_kept_model_is_not_given_back_for_other_meshes(change):
     cloth = grid(7, 0.02, "a", "cotton")
     body, settings = BODY, SETTINGS
@@ -88,6 +88,8 @@ def test_a_kept_model_is_not_given_back_for_other_meshes(change):
         cloth = replace(cloth, faces=cloth.faces[:-1], pattern=cloth.pattern[:-1])
     elif change == "fabric":
         cloth = replace(cloth, fabric=fabric_named("silk"))
+    elif change == "waistband":
+        cloth = replace(cloth, interfaced=np.arange(len(cloth.faces)) < 10)
     elif change == "body":
         body = (body[0] + [0.0, 0.01, 0.0], body[1])
     elif change == "contact":
@@ -100,3 +102,22 @@ def test_a_kept_model_is_not_given_back_for_other_meshes(change):
         settings = replace(settings, solver="vbd")
     again, _ = models.model_for(*body, [cloth], settings, "cpu")
     assert again is not first
+
+
+def test_interfaced_triangles_get_the_interfacing_stiffness_in_both_solvers():
+    """Style3D's per-triangle membrane (stretch, stretch, shear) and VBD's Lame parameters of an
+    isotropic sheet (mu = E / (2 (1 + nu)), lambda = E nu / (1 - nu^2), nu = 0.3) for a chiffon
+    sheet whose first 10 triangles are a waistband: those at the interfacing's 2e4 N/m, with the
+    shear scaled as the stretch, the rest at chiffon's 1.5e3 N/m and 15 N/m."""
+    cloth = replace(grid(7, 0.02, "a", "chiffon"), interfaced=np.arange(72) < 10)
+    style3d = build_model(*BODY, [cloth], SETTINGS, "cpu")[0].style3d.tri_aniso_ke.numpy()
+    factor = 2.0e4 / 1.5e3
+    np.testing.assert_allclose(style3d[:10], [[2.0e4, 2.0e4, 15.0 * factor]] * 10, rtol=1e-6)
+    np.testing.assert_allclose(style3d[10:], [[1.5e3, 1.5e3, 15.0]] * 62, rtol=1e-6)
+    vbd = build_model(*BODY, [cloth], replace(SETTINGS, solver="vbd"), "cpu")[0].tri_materials.numpy()
+    for rows, stretch in ((slice(0, 10), 2.0e4), (slice(10, None), 1.5e3)):
+        np.testing.assert_allclose(vbd[rows, 0], stretch / 2.6, rtol=1e-5)
+        np.testing.assert_allclose(vbd[rows, 1], stretch * 0.3 / 0.91, rtol=1e-5)
+    # a fabric stiffer than the interfacing keeps its own stiffness
+    leather = build_model(*BODY, [replace(cloth, fabric=fabric_named("leather"))], SETTINGS, "cpu")[0].style3d.tri_aniso_ke.numpy()
+    np.testing.assert_allclose(leather[:, 0], 4.0e4, rtol=1e-6)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from pxr import Sdf, Usd, UsdPhysics
 
@@ -62,3 +63,31 @@ def test_the_garment_carries_its_fabric_in_si_units(avatar):
     assert prim.HasAPI(UsdPhysics.MassAPI)
     # UsdPhysics' density is per volume: 140 g/m^2 spread over a 0.3 mm sheet
     assert UsdPhysics.MassAPI(prim).GetDensityAttr().Get() == pytest.approx(0.14 / 0.3e-3, rel=0.02)
+
+
+def test_a_waistband_is_named_with_its_interfacing_and_a_top_has_none(tmp_path, avatar):
+    from pxr import UsdGeom
+
+    from tailor_warp.body import build_body
+    from tailor_warp.garments import build_garment
+
+    shirt, path = avatar
+    shirt_mesh = UsdGeom.Mesh(Usd.Stage.Open(str(path)).GetPrimAtPath(f"{GARMENTS_PATH}/{garment_id(shirt.name)}"))
+    assert UsdGeom.Subset.GetGeomSubsets(shirt_mesh, UsdGeom.Tokens.face, "tailor:interfacing") == []
+    body = build_body()
+    skirt = build_garment("skirt_aline", body, device="cpu")
+    skirt_path = write_avatar(tmp_path / "avatar", body)
+    write_garment_layer(skirt_path, skirt, fabric=fabric_named("chiffon"))
+    stage = Usd.Stage.Open(str(skirt_path))
+    assert validation_errors(stage) == []
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath(f"{GARMENTS_PATH}/{garment_id(skirt.name)}"))
+    [band] = UsdGeom.Subset.GetGeomSubsets(mesh, UsdGeom.Tokens.face, "tailor:interfacing")
+    faces = np.asarray(band.GetIndicesAttr().Get())
+    # the band's faces are the skirt's top: each within 4 cm of the waist edge's height, and all round it
+    centre = np.asarray(skirt.vertices)[np.asarray(skirt.faces)[faces]].mean(axis=1)
+    waist_y = np.asarray(skirt.vertices)[np.concatenate(skirt.boundaries["waist"]), 1].mean()
+    assert (np.abs(centre[:, 1] - waist_y) < 0.04).all()
+    angle = np.degrees(np.arctan2(centre[:, 0], centre[:, 2]))
+    assert np.histogram(angle, bins=36, range=(-180, 180))[0].min() > 0
+    # chiffon (1.5e3 N/m) under a woven interfacing of 2e4 N/m
+    assert band.GetPrim().GetAttribute("tailor:physics:stretchStiffness").Get() == pytest.approx(2.0e4)

@@ -39,7 +39,7 @@ from tailor_warp.errors import InputFileError
 from tailor_warp.types import Garment
 from tailor_warp.usd.materials import albedo_file, bind_material, define_preview_material, existing_maps, write_albedo
 from tailor_warp.usd.pattern import author_pattern, read_pattern
-from tailor_warp.usd.physics import author_fabric
+from tailor_warp.usd.physics import author_fabric, author_interfacing
 from tailor_warp.usd.skinned import author_shape, define_skinned_mesh, read_skin, read_st, skinned_layer_stage
 from tailor_warp.usd.stage import (
     AVATAR_PATH,
@@ -52,6 +52,7 @@ from tailor_warp.usd.stage import (
     tailor_attribute,
     update_extents_hint,
 )
+from tailor_warp.waistband import INTERFACING_STRETCH, interfaced_faces
 
 GARMENTS_PATH = f"{AVATAR_PATH}/Garments"
 GARMENT_DIR = "garments"
@@ -110,6 +111,9 @@ def garment_stage(garment: Garment, albedo_rel_path: str, fabric=None, maps: dic
     _author_garment_data(mesh.GetPrim(), garment)
     if fabric is not None:
         author_fabric(mesh.GetPrim(), fabric)  # the preset's SI numbers and UsdPhysics density (usd.physics)
+        band = interfaced_faces(garment)
+        if band is not None and band.any():
+            author_interfacing(mesh, band, max(INTERFACING_STRETCH, fabric.stretch))
     author_pattern(mesh.GetPrim(), garment)
     return stage
 

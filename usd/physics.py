@@ -12,13 +12,18 @@ A simulator reading the avatar finds here what the cloth drape used (``tailor_wa
   ``tailor:physics:*`` attributes of :data:`FABRIC_ATTRIBUTES`, and ``UsdPhysics.MassAPI``'s
   ``physics:density``: UsdPhysics' density is per volume, so it is the areal density over the
   fabric's thickness, the volumetric density of a sheet of that caliper.
+- A garment with a waistband names the band's faces, which the drape stiffens with interfacing
+  (:mod:`tailor_warp.waistband`), as the ``UsdGeom.Subset`` ``waistband`` of family
+  ``tailor:interfacing``, with the stretch stiffness they were given as its
+  ``tailor:physics:stretchStiffness`` (the shear is scaled by the same factor over the fabric's).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from pxr import Sdf, Usd, UsdPhysics
+import numpy as np
+from pxr import Sdf, Usd, UsdGeom, UsdPhysics, Vt
 
 # Fabric field -> (attribute name after "tailor:physics:", documentation stating the unit)
 FABRIC_ATTRIBUTES: dict[str, tuple[str, str]] = {
@@ -31,6 +36,7 @@ FABRIC_ATTRIBUTES: dict[str, tuple[str, str]] = {
     "thickness": ("thickness", "caliper of the fabric, the collision radius of the cloth [m]"),
 }
 NAMESPACE = "tailor:physics"
+INTERFACING_FAMILY = "tailor:interfacing"
 
 
 def author_collider(prim: Usd.Prim) -> None:
@@ -48,4 +54,15 @@ def author_fabric(prim: Usd.Prim, fabric: Any) -> None:
     UsdPhysics.MassAPI.Apply(prim).CreateDensityAttr(fabric.density / fabric.thickness)
 
 
-__all__ = ["FABRIC_ATTRIBUTES", "NAMESPACE", "author_collider", "author_fabric"]
+def author_interfacing(mesh: UsdGeom.Mesh, faces: np.ndarray, stretch: float) -> None:
+    """The faces ``faces`` (F,) bool of ``mesh`` as its interfaced ``waistband`` subset, stiff as ``stretch`` [N/m]."""
+    subset = UsdGeom.Subset.CreateGeomSubset(mesh, "waistband", UsdGeom.Tokens.face,
+                                             Vt.IntArray.FromNumpy(np.flatnonzero(faces).astype(np.int32)),
+                                             INTERFACING_FAMILY, UsdGeom.Tokens.nonOverlapping)
+    name, doc = FABRIC_ATTRIBUTES["stretch"]
+    attribute = subset.GetPrim().CreateAttribute(f"{NAMESPACE}:{name}", Sdf.ValueTypeNames.Double, custom=True)
+    attribute.Set(float(stretch))
+    attribute.SetDocumentation(doc + ", with the interfacing")
+
+
+__all__ = ["FABRIC_ATTRIBUTES", "INTERFACING_FAMILY", "NAMESPACE", "author_collider", "author_fabric", "author_interfacing"]

@@ -50,6 +50,7 @@ from tailor_warp.errors import InvalidParameterError, check_range
 from tailor_warp.progress import progress_bar
 from tailor_warp.sim.fabrics import Fabric, newton_cloth_params
 from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS
+from tailor_warp.waistband import INTERFACING_STRETCH
 
 if TYPE_CHECKING:
     from tailor_warp.sim.scene import SceneCache
@@ -242,7 +243,9 @@ class Cloth:
     ``pattern`` is each triangle's corners in its sewing pattern [m] (F, 3, 2): the rest metric the
     solvers pull toward, with flat bending rest, as a pattern-based cloth tool sees the garment.
     Without one (a mesh that has no pattern) each triangle rests in its own 3D shape
-    (:func:`grain_frames`), which makes the given shape stress-free.
+    (:func:`grain_frames`), which makes the given shape stress-free. ``interfaced`` marks the
+    triangles of a waistband (:func:`tailor_warp.waistband.interfaced_faces`), whose membrane is
+    stiffened to the interfacing's.
     """
 
     name: str
@@ -250,10 +253,20 @@ class Cloth:
     faces: np.ndarray  # (F, 3)
     fabric: Fabric
     pattern: np.ndarray | None = None  # (F, 3, 2)
+    interfaced: np.ndarray | None = None  # (F,) bool
 
     def rest_corners(self) -> np.ndarray:
         """The (F, 3, 2) rest coordinates of every triangle's corners."""
         return self.pattern if self.pattern is not None else grain_frames(self.vertices, self.faces)
+
+    def membrane_scale(self) -> np.ndarray:
+        """Per triangle (F,), the factor on the fabric's stretch and shear stiffness: an interfaced
+        triangle is as stiff in stretch as :data:`~tailor_warp.waistband.INTERFACING_STRETCH`
+        (or its fabric, if stiffer), and stiffer in shear by the same factor."""
+        scale = np.ones(len(self.faces))
+        if self.interfaced is not None:
+            scale[np.asarray(self.interfaced, dtype=bool)] = max(INTERFACING_STRETCH / self.fabric.stretch, 1.0)
+        return scale
 
 
 @dataclass
@@ -346,6 +359,7 @@ def build_model(body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[
     set_body_friction(model, friction)
     if settings.solver == "vbd":
         _rest_on_patterns(model, cloths)
+        _interfacing_on(model, cloths)
     return model, body_mesh
 
 
@@ -378,6 +392,17 @@ def _rest_on_patterns(model, cloths: list[Cloth]) -> None:
         model.edge_rest_angle.zero_()
 
 
+def _interfacing_on(model, cloths: list[Cloth]) -> None:
+    """VBD's membrane (its Lamé parameters, ``tri_materials``' first two columns) scaled per triangle
+    by :meth:`Cloth.membrane_scale`, as Style3D gets it per triangle at the build."""
+    scale = np.concatenate([c.membrane_scale() for c in cloths])
+    if (scale == 1.0).all():
+        return
+    materials = model.tri_materials.numpy().copy()
+    materials[:, :2] *= scale[:, None]
+    model.tri_materials.assign(materials)
+
+
 def grain_frames(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Each triangle flattened isometrically into its own 2D frame, u along the garment's grain.
 
@@ -404,6 +429,7 @@ def _add_style3d_cloth(builder, cloth: Cloth, settings: DrapeSettings) -> None:
     faces = np.asarray(cloth.faces, dtype=np.int32)
     panel = np.asarray(cloth.rest_corners(), dtype=np.float64).reshape(-1, 2)
     fab = cloth.fabric
+    membrane = [wp.vec3(fab.stretch * k, fab.stretch * k, fab.shear * k) for k in cloth.membrane_scale()]
     style3d.add_cloth_mesh(
         builder,
         pos=wp.vec3(0.0, 0.0, 0.0),
@@ -415,7 +441,7 @@ def _add_style3d_cloth(builder, cloth: Cloth, settings: DrapeSettings) -> None:
         panel_verts=panel,
         panel_indices=np.arange(3 * len(faces)),
         density=fab.density,
-        tri_aniso_ke=wp.vec3(fab.stretch, fab.stretch, fab.shear),
+        tri_aniso_ke=membrane,
         edge_aniso_ke=wp.vec3(fab.bend, fab.bend, fab.bend),
         tri_kd=fab.damping,
         particle_radius=settings.particle_radius,

@@ -33,6 +33,7 @@ class Scene:
     body_faces: np.ndarray
     faces: list[np.ndarray]
     fabrics: list[Fabric]
+    membrane_scales: list[np.ndarray]
     settings: tuple
     device: str
 
@@ -50,7 +51,7 @@ class SceneCache:
     def model_for(self, body_vertices: np.ndarray, body_faces: np.ndarray, cloths: list[Cloth], settings: DrapeSettings,
                   device: str) -> tuple[object, object]:
         """(model, body mesh) of ``cloths`` on the body: the kept model with their positions, rest shapes and
-        body friction put in where it holds the same meshes, fabrics and body under the same model settings
+        body friction put in where it holds the same meshes, fabrics (waistbands too) and body under the same model settings
         (Style3D, every cloth with a pattern, no degenerate pattern triangle, which Newton would drop); else a
         new build."""
         scene = self.scene
@@ -60,8 +61,8 @@ class SceneCache:
             return scene.model, scene.body_mesh
         model, body_mesh = build_model(body_vertices, body_faces, cloths, settings, device)
         self.scene = Scene(model, body_mesh, np.array(body_vertices, copy=True), np.array(body_faces, copy=True),
-                           [np.array(c.faces, copy=True) for c in cloths], [c.fabric for c in cloths], _model_settings(settings),
-                           device)
+                           [np.array(c.faces, copy=True) for c in cloths], [c.fabric for c in cloths],
+                           [c.membrane_scale() for c in cloths], _model_settings(settings), device)
         return model, body_mesh
 
 
@@ -69,7 +70,8 @@ def _same_meshes(scene: Scene, body_vertices, body_faces, cloths: list[Cloth], s
     return (settings.solver == "style3d" and scene.device == device and scene.settings == _model_settings(settings)
             and np.array_equal(scene.body_vertices, body_vertices) and np.array_equal(scene.body_faces, body_faces)
             and len(scene.faces) == len(cloths) and all(c.pattern is not None for c in cloths)
-            and all(np.array_equal(f, c.faces) and fabric == c.fabric for f, fabric, c in zip(scene.faces, scene.fabrics, cloths)))
+            and all(np.array_equal(f, c.faces) and fabric == c.fabric and np.array_equal(k, c.membrane_scale())
+                    for f, fabric, k, c in zip(scene.faces, scene.fabrics, scene.membrane_scales, cloths)))
 
 
 def _rest_in_place(scene: Scene, cloths: list[Cloth]) -> bool:

@@ -22,6 +22,7 @@ from tailor_warp.kernels.collision import body_mesh, signed_distance
 from tailor_warp.sim.drape import Cloth, Drape, DrapeSettings, Sewing, drape
 from tailor_warp.sim.fabrics import fabric_named
 from tailor_warp.types import Body, Garment
+from tailor_warp.waistband import interfaced_faces
 
 CLEARANCE_M = 0.02  # how far outside the body every flat panel starts
 OFFSET_STEP_M = 0.005
@@ -123,7 +124,8 @@ def sew(body: Body, garment: Garment, settings: DrapeSettings = SEW_SETTINGS, se
     """``garment`` sewn from its flat panels on ``body`` and settled (at most ``settings.frames`` frames in all)."""
     panels = flat_panels(garment, body)
     corners = np.asarray(garment.pattern_uv, dtype=np.float64)[panels.faces]
-    cloth = Cloth(garment.name, panels.points, panels.faces, fabric_named(garment.fabric), pattern=corners)
+    cloth = Cloth(garment.name, panels.points, panels.faces, fabric_named(garment.fabric), pattern=corners,
+                  interfaced=interfaced_faces(garment))  # the garment's faces, in its order
     sewing = Sewing(groups=panels.groups(), frames=sewing_frames, pull=pull)
     result = drape(body.vertices, body.faces, [cloth], replace(settings, frames=max(settings.frames, sewing_frames + settings.min_frames)),
                    device=device, progress=progress, sewing=sewing)

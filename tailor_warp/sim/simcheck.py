@@ -23,6 +23,7 @@ from tailor_warp.sim.metrics import DrapeTiming, drape_checks
 from tailor_warp.sim.report import Check, GarmentReport, SimReport
 from tailor_warp.sim.thresholds import DEFAULT_THRESHOLDS, Thresholds
 from tailor_warp.types import Body, Garment
+from tailor_warp.waistband import interfaced_faces
 
 log = logging.getLogger(__name__)
 
@@ -113,7 +114,7 @@ def simcheck(
         if blocked:
             log.warning("garment %r is not simulated: %s failed", g.name, ", ".join(blocked))
         else:
-            cloths.append(Cloth(g.name, v, f, fab, pattern=garment_pattern(g)))
+            cloths.append(Cloth(g.name, v, f, fab, pattern=garment_pattern(g), interfaced=interfaced_faces(g)))
 
     drape_settings = {**settings.to_dict(), **({"pose": pose} if pose is not None else {})}
     result = SimResult(SimReport(list(reports.values()), drape_settings, thresholds.to_dict(), device, 0, 0.0), fps=settings.fps)

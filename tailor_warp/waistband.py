@@ -1,0 +1,100 @@
+"""A waistband: the finished top edge that holds a skirt or a pair of trousers up.
+
+A waistband holds a garment up by being shorter than the hips below it, and by not stretching: it
+is a strip cut to the waist's girth plus a little ease (:data:`~tailor_warp.garments.designs.WAISTBAND_EASE`)
+and stiffened with interfacing. Two rules follow for a garment whose pattern is flattened again
+from its 3D shape and draped on it:
+
+- The band keeps its cut length. The placement and the fit leave it standing off the body, longer
+  than cut; a pattern flattened at that length would loosen the band with every flatten until the
+  garment slid onto the hips. :func:`band_drawn_in` gives the shape the panels are flattened from
+  instead: the band drawn in to its cut length and the panels below it following over
+  :data:`BAND_REACH` (their tops narrow and their sides tilt, so the hem keeps its length).
+- The band does not stretch like the garment's fabric: its triangles (those within
+  :data:`BAND_WIDTH` of the top edge, :func:`interfaced_faces`) are at least as stiff as
+  :data:`INTERFACING_STRETCH`, so a light fabric's band does not stretch over the hips under a
+  skirt's weight.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from tailor_warp.types import Garment
+
+BAND_OPENINGS = ("waist",)  # boundary labels finished with a waistband
+BAND_REACH = 0.10  # m along the garment: how far below a band drawn in the panels narrow with it
+BAND_WIDTH = 0.03  # m, a waistband's width: the strip below the top edge that is interfaced
+# N/m, the least tensile stiffness of an interfaced band: a woven fusible interfacing on the fabric,
+# as stiff as denim (tailor_warp.sim.fabrics)
+INTERFACING_STRETCH = 2.0e4
+
+
+def band_loops(garment: Garment) -> list[np.ndarray]:
+    """The vertex loops of the garment's waistbands (none for a garment without one)."""
+    return [np.asarray(loop, dtype=np.int64) for label in BAND_OPENINGS for loop in garment.boundaries.get(label, [])]
+
+
+def band_edges(garment: Garment) -> set[tuple[int, int]]:
+    """The 3D edges (smaller vertex first) of the garment's waistband loops."""
+    out = set()
+    for loop in band_loops(garment):
+        nxt = np.roll(loop, -1)
+        out.update(zip(np.minimum(loop, nxt).tolist(), np.maximum(loop, nxt).tolist()))
+    return out
+
+
+def _distance_from(garment: Garment, loop: np.ndarray, limit: float) -> np.ndarray:
+    """Per vertex (V,), the distance along the mesh's edges to ``loop`` (inf beyond ``limit``)."""
+    v = np.asarray(garment.vertices, dtype=np.float64)
+    edges = np.asarray(garment.faces, dtype=np.int64)[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    graph = sp.coo_matrix((np.linalg.norm(v[edges[:, 0]] - v[edges[:, 1]], axis=1), (edges[:, 0], edges[:, 1])), shape=(len(v), len(v)))
+    return dijkstra(graph.tocsr(), directed=False, indices=loop, min_only=True, limit=limit)
+
+
+def _lengths_in(garment: Garment, pattern: np.ndarray) -> dict[tuple[int, int], float]:
+    """Per 3D edge (smaller vertex first), its length in ``pattern`` (one side's, where it is sewn)."""
+    faces, uv_faces = np.asarray(garment.faces, dtype=np.int64), np.asarray(garment.uv_faces, dtype=np.int64)
+    nxt = [1, 2, 0]
+    a, b = faces.ravel(), faces[:, nxt].ravel()
+    length = np.linalg.norm(pattern[uv_faces.ravel()] - pattern[uv_faces[:, nxt].ravel()], axis=1)
+    return dict(zip(zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist()), length.tolist()))
+
+
+def band_drawn_in(garment: Garment, cut: np.ndarray) -> np.ndarray:
+    """The garment's vertices (V, 3) with each waistband drawn in (or let out) to its length in the
+    pattern ``cut`` (T, 2), toward the axis of the band's plane, and the points within
+    :data:`BAND_REACH` of it following: fully at the band, not at all at that distance."""
+    v = np.asarray(garment.vertices, dtype=np.float64).copy()
+    loops = band_loops(garment)
+    if not loops:
+        return v
+    length_in_cut = _lengths_in(garment, np.asarray(cut, dtype=np.float64))
+    for loop in loops:
+        nxt = np.roll(loop, -1)
+        cut_length = sum(length_in_cut[(min(a, b), max(a, b))] for a, b in zip(loop.tolist(), nxt.tolist()))
+        ratio = cut_length / np.linalg.norm(v[nxt] - v[loop], axis=1).sum()
+        centre = v[loop].mean(axis=0)
+        normal = np.linalg.svd(v[loop] - centre)[2][-1]
+        share = np.clip(1.0 - _distance_from(garment, loop, BAND_REACH) / BAND_REACH, 0.0, 1.0)
+        radial = (v - centre) - np.outer((v - centre) @ normal, normal)
+        v -= ((1.0 - ratio) * share)[:, None] * radial
+    return v
+
+
+def interfaced_faces(garment: Garment) -> np.ndarray | None:
+    """The triangles (F,) bool of the garment's waistbands: every corner within :data:`BAND_WIDTH`
+    of the top edge. ``None`` for a garment without one."""
+    loops = band_loops(garment)
+    if not loops:
+        return None
+    near = np.zeros(len(garment.vertices), dtype=bool)
+    for loop in loops:
+        near |= _distance_from(garment, loop, BAND_WIDTH) <= BAND_WIDTH
+    return near[np.asarray(garment.faces)].all(axis=1)
+
+
+__all__ = ["BAND_OPENINGS", "BAND_REACH", "BAND_WIDTH", "INTERFACING_STRETCH", "band_drawn_in", "band_edges", "band_loops",
+           "interfaced_faces"]
