@@ -32,6 +32,7 @@ from tailor_warp.sim.scene import SceneCache
 from tailor_warp.sim.simcheck import garment_fabric, garment_pattern
 from tailor_warp.types import Body, Garment
 from tailor_warp.uv_layout import pack_pieces
+from tailor_warp.waistband import interfaced_faces
 
 log = logging.getLogger(__name__)
 
@@ -45,6 +46,11 @@ SETTLE = DrapeSettings(frames=SETTLE_FRAMES)
 # approached, and a new pattern restarts it (benchmarks/results/settle-thresholds-cpu.md; a third
 # pass, once the drape's solve converged: benchmarks/results/cpu-2026-12-24-d/)
 SETTLE_PASSES = 3
+# after the first pass, a frame is static when at most non_static_percent of the vertices moved more
+# than this [m]: a third of simcheck's (GarmentCode's) 0.3 mm. A skirt hanging from its waistband
+# creeps toward rest at 0.1 mm a frame at the hem, static by GarmentCode's rule, and a re-drape of it
+# then moves it 2-3 mm on average; the first pass, sliding without friction, keeps the usual rule
+SETTLE_STATIC_MOTION = 1.0e-4
 
 
 @dataclass
@@ -94,6 +100,7 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
     check_range("settle", "passes", passes, 1, 10)
     device = resolve_device(device)
     templates = [g.pattern_uv for g in garments]
+    bands = [interfaced_faces(g) for g in garments]  # from the fitted shape, the same strip in every pass
     current, details = list(garments), {g.name: {} for g in garments}
     frames, settled_frames, seconds = [], [], 0.0
     models = SceneCache()  # one Newton model for every pass: the meshes stay, their rest shapes change
@@ -103,9 +110,11 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
             g, report = _reflattened(g, template)
             flattened.append(g)
             details[g.name]["flatten"] = report
-        cloths = [Cloth(g.name, g.vertices, g.faces, garment_fabric(g, None), pattern=garment_pattern(g)) for g in flattened]
+        cloths = [Cloth(g.name, g.vertices, g.faces, garment_fabric(g, None), pattern=garment_pattern(g), interfaced=band)
+                  for g, band in zip(flattened, bands)]
         this_pass = dataclasses.replace(settings, gravity_ramp_frames=0) if done else dataclasses.replace(settings, friction_scale=0.0)
-        run = drape(body.vertices, body.faces, cloths, this_pass, device=device, progress=progress, models=models)
+        strict = {"static_motion": SETTLE_STATIC_MOTION} if done else {}
+        run = drape(body.vertices, body.faces, cloths, this_pass, device=device, progress=progress, models=models, **strict)
         seconds += run.seconds
         frames.append(run.frames)
         settled_frames.append(run.settled_frame)
@@ -124,4 +133,4 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
     return out, SettleReport(frames, settled_frames, seconds, details)
 
 
-__all__ = ["SETTLE", "SETTLE_FRAMES", "SETTLE_PASSES", "SettleReport", "panel_of_uv", "settle"]
+__all__ = ["SETTLE", "SETTLE_FRAMES", "SETTLE_PASSES", "SETTLE_STATIC_MOTION", "SettleReport", "panel_of_uv", "settle"]
