@@ -30,7 +30,7 @@ from tailor_warp.arap import arap_uv
 from tailor_warp.mesh import principal_stretches
 from tailor_warp.sewing import garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.types import Garment
-from tailor_warp.waistband import band_drawn_in, band_edges
+from tailor_warp.waistband import band_drawn_in, band_lengths
 
 ARAP_ITERATIONS = 60  # local-global sweeps; the panels' strain stops falling well before
 
@@ -108,12 +108,13 @@ def _redrawn_outline(loop_uv: np.ndarray, target: np.ndarray, sewn: np.ndarray) 
     return out - out.mean(axis=0) + loop_uv.mean(axis=0)
 
 
-def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> tuple[np.ndarray, FlattenReport]:
+def flattened_pattern(garment: Garment, template: np.ndarray | None = None, under: list[np.ndarray] = ()) -> tuple[np.ndarray, FlattenReport]:
     """The pattern (T, 2) [m] flattened from ``garment.vertices``, and how it compares.
 
     ``garment.pattern_uv`` is the previous pattern: the start of every panel's solve and the
     orientation it keeps. ``template`` is the pattern the garment was cut as: the panel areas are
-    compared with it and its waistband keeps its length in it (default: the previous pattern).
+    compared with it and its waistband keeps its length in it (default: the previous pattern), or
+    passes round the points ``under`` (the garments worn under it, :func:`~tailor_warp.waistband.band_lengths`).
     """
     if garment.pattern_uv is None:
         raise ValueError(f"garment {garment.name!r} has no pattern to flatten again")
@@ -121,13 +122,13 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
     reference = old if template is None else np.asarray(template, dtype=np.float64)
     n_uv = len(old)
     sewn_into = vertex_of_uv(garment.faces, garment.uv_faces, n_uv)
-    points = band_drawn_in(garment, reference)[sewn_into]
+    held = band_lengths(garment, reference, under)
+    points = band_drawn_in(garment, held)[sewn_into]
     seams = garment_seams(garment)
     seam_length = {}
     for side in (seams.a, seams.b):
         for i, j in side.tolist():
             seam_length[(min(i, j), max(i, j))] = float(np.linalg.norm(points[i] - points[j]))
-    held = band_edges(garment)
     new = old.copy()
     outlines = panel_outlines(garment.uv_faces, garment.panel_of_face, len(garment.panels))
     for p in range(len(garment.panels)):
@@ -144,12 +145,11 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None) -> t
         for loop in outlines[p]:
             ring = [position[int(u)] for u in loop]
             pairs = [(min(a, b), max(a, b)) for a, b in zip(loop.tolist(), np.roll(loop, -1).tolist())]
-            cut = np.array([tuple(sorted((sewn_into[a], sewn_into[b]))) in held for a, b in pairs])
-            sewn = np.array([key in seam_length for key in pairs]) | cut
+            band = [held.get(tuple(sorted((int(sewn_into[a]), int(sewn_into[b]))))) for a, b in pairs]
+            sewn = np.array([key in seam_length or length is not None for key, length in zip(pairs, band)])
             free_len = np.linalg.norm(np.roll(free[ring], -1, axis=0) - free[ring], axis=1)
-            cut_len = np.linalg.norm(np.roll(reference[loop], -1, axis=0) - reference[loop], axis=1)
-            target = np.array([seam_length.get(key, length) for key, length in zip(pairs, free_len)])
-            target[cut] = cut_len[cut]
+            target = np.array([length if length is not None else seam_length.get(key, own)
+                               for key, length, own in zip(pairs, band, free_len)])
             fixed += ring
             fixed_uv.append(_redrawn_outline(free[ring], target, sewn))
         fixed_idx = np.array(fixed, dtype=np.int64)

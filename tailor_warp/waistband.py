@@ -10,6 +10,8 @@ from its 3D shape and draped on it:
   garment slid onto the hips. :func:`band_drawn_in` gives the shape the panels are flattened from
   instead: the band drawn in to its cut length and the panels below it following over
   :data:`BAND_REACH` (their tops narrow and their sides tilt, so the hem keeps its length).
+- A band worn over another garment (a top tucked in) is cut to pass round it: its length is at least
+  the girth of the garments inside it at its height plus the same ease (:func:`band_lengths`).
 - The band does not stretch like the garment's fabric: its triangles (those within
   :data:`BAND_WIDTH` of the top edge, :func:`interfaced_faces`) are at least as stiff as
   :data:`INTERFACING_STRETCH`, so a light fabric's band does not stretch over the hips under a
@@ -22,6 +24,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from tailor_warp.garments.designs import WAISTBAND_EASE
+from tailor_warp.garments.sizing import section
 from tailor_warp.types import Garment
 
 BAND_OPENINGS = ("waist",)  # boundary labels finished with a waistband
@@ -35,15 +39,6 @@ INTERFACING_STRETCH = 2.0e4
 def band_loops(garment: Garment) -> list[np.ndarray]:
     """The vertex loops of the garment's waistbands (none for a garment without one)."""
     return [np.asarray(loop, dtype=np.int64) for label in BAND_OPENINGS for loop in garment.boundaries.get(label, [])]
-
-
-def band_edges(garment: Garment) -> set[tuple[int, int]]:
-    """The 3D edges (smaller vertex first) of the garment's waistband loops."""
-    out = set()
-    for loop in band_loops(garment):
-        nxt = np.roll(loop, -1)
-        out.update(zip(np.minimum(loop, nxt).tolist(), np.maximum(loop, nxt).tolist()))
-    return out
 
 
 def _distance_from(garment: Garment, loop: np.ndarray, limit: float) -> np.ndarray:
@@ -63,19 +58,46 @@ def _lengths_in(garment: Garment, pattern: np.ndarray) -> dict[tuple[int, int], 
     return dict(zip(zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist()), length.tolist()))
 
 
-def band_drawn_in(garment: Garment, cut: np.ndarray) -> np.ndarray:
-    """The garment's vertices (V, 3) with each waistband drawn in (or let out) to its length in the
-    pattern ``cut`` (T, 2), toward the axis of the band's plane, and the points within
+def _inside(points: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """Which 2D ``points`` (N, 2) lie inside the closed polygon ``ring`` (M, 2) (even-odd rule)."""
+    a, b = ring, np.roll(ring, -1, axis=0)
+    x, y = points[:, :1], points[:, 1:]
+    straddles = (a[:, 1] > y) != (b[:, 1] > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross_x = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    return (straddles & (x < cross_x)).sum(axis=1) % 2 == 1
+
+
+def band_lengths(garment: Garment, cut: np.ndarray, under: list[np.ndarray] = ()) -> dict[tuple[int, int], float]:
+    """Per waistband edge (its 3D vertices, smaller first), the length it is held at: its length in the
+    pattern ``cut`` (T, 2), scaled up where the band's loop must pass round the points ``under``
+    (other garments' vertices): to the girth of those of them inside the band within
+    :data:`BAND_WIDTH` of its height, plus :data:`~tailor_warp.garments.designs.WAISTBAND_EASE`."""
+    v = np.asarray(garment.vertices, dtype=np.float64)
+    length_in_cut = _lengths_in(garment, np.asarray(cut, dtype=np.float64))
+    inner = np.concatenate([np.asarray(u, dtype=np.float64).reshape(-1, 3) for u in under]) if len(under) else np.zeros((0, 3))
+    out = {}
+    for loop in band_loops(garment):
+        nxt = np.roll(loop, -1)
+        edges = list(zip(np.minimum(loop, nxt).tolist(), np.maximum(loop, nxt).tolist()))
+        cut_length = sum(length_in_cut[e] for e in edges)
+        height = v[loop, 1].mean()
+        near = inner[np.abs(inner[:, 1] - height) < BAND_WIDTH][:, [0, 2]]
+        girth = section(near[_inside(near, v[loop][:, [0, 2]])])[0] if len(near) else 0.0
+        scale = max(1.0, (girth + WAISTBAND_EASE) / cut_length) if girth > 0.0 else 1.0
+        out.update({e: length_in_cut[e] * scale for e in edges})
+    return out
+
+
+def band_drawn_in(garment: Garment, lengths: dict[tuple[int, int], float]) -> np.ndarray:
+    """The garment's vertices (V, 3) with each waistband drawn in (or let out) to the edge ``lengths``
+    (:func:`band_lengths`), toward the axis of the band's plane, and the points within
     :data:`BAND_REACH` of it following: fully at the band, not at all at that distance."""
     v = np.asarray(garment.vertices, dtype=np.float64).copy()
-    loops = band_loops(garment)
-    if not loops:
-        return v
-    length_in_cut = _lengths_in(garment, np.asarray(cut, dtype=np.float64))
-    for loop in loops:
+    for loop in band_loops(garment):
         nxt = np.roll(loop, -1)
-        cut_length = sum(length_in_cut[(min(a, b), max(a, b))] for a, b in zip(loop.tolist(), nxt.tolist()))
-        ratio = cut_length / np.linalg.norm(v[nxt] - v[loop], axis=1).sum()
+        held = sum(lengths[(min(a, b), max(a, b))] for a, b in zip(loop.tolist(), nxt.tolist()))
+        ratio = held / np.linalg.norm(v[nxt] - v[loop], axis=1).sum()
         centre = v[loop].mean(axis=0)
         normal = np.linalg.svd(v[loop] - centre)[2][-1]
         share = np.clip(1.0 - _distance_from(garment, loop, BAND_REACH) / BAND_REACH, 0.0, 1.0)
@@ -96,5 +118,5 @@ def interfaced_faces(garment: Garment) -> np.ndarray | None:
     return near[np.asarray(garment.faces)].all(axis=1)
 
 
-__all__ = ["BAND_OPENINGS", "BAND_REACH", "BAND_WIDTH", "INTERFACING_STRETCH", "band_drawn_in", "band_edges", "band_loops",
+__all__ = ["BAND_OPENINGS", "BAND_REACH", "BAND_WIDTH", "INTERFACING_STRETCH", "band_drawn_in", "band_lengths", "band_loops",
            "interfaced_faces"]

@@ -10,9 +10,8 @@ since the dresses' princess seams, the hoodie prompt since the hoodie's elbow an
 (2026-12-25, benchmarks/README.md); the boy's long-sleeve shirt is READY since then as well, his
 trousers are not. The short ones are strict xfails that expect exactly that failure: any other failed
 check, a fit failure or a validation error still fails the test, and a fix shows up as XPASS. The tank
-top and circle skirt prompt is one of them since the circle skirt hangs in flutes (it missed other checks
-as a cone: static equilibrium, Newton's mesh check); its skirt's worst triangle, at the front of the
-waistband over the tucked-in top, strains 8.7 %.
+top and circle skirt prompt is READY since the skirt's waistband keeps its cut length, let out round the
+tucked-in top (2026-12-25, tailor_warp/waistband.py); before, the band's worst triangle strained 8.7 %.
 """
 
 from __future__ import annotations
@@ -40,7 +39,7 @@ PROMPTS = [
     "A tall athletic woman wearing a black sheath dress",
     _strain_short("A ten-year-old boy in a green long-sleeve shirt and denim trousers"),
     "A heavy middle-aged woman wearing a floral A-line maxi dress",
-    _strain_short("A short young woman in a yellow tank top and a circle skirt"),
+    "A short young woman in a yellow tank top and a circle skirt",
 ]
 
 

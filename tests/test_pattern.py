@@ -118,6 +118,26 @@ def test_a_waistband_keeps_its_cut_length_when_flattened_from_a_looser_shape():
     assert strain[tri_v < H / NV].mean() < 0.02
 
 
+def test_a_waistband_worn_over_another_garment_passes_round_it():
+    from tailor_warp.garments.designs import WAISTBAND_EASE
+    from tailor_warp.waistband import band_lengths
+
+    g = tube()
+    top = np.flatnonzero(np.isclose(g.vertices[:, 1], H + 0.5))
+    g.boundaries = {"waist": [top[np.argsort(np.arctan2(g.vertices[top, 2], g.vertices[top, 0]))]]}
+    g.vertices = g.vertices * [1.08, 1.0, 1.08]  # the fitted band stands off what it is worn over
+    cut = 2.0 * W  # both panels' top edges
+    ring = lambda radius, y: np.column_stack([radius * np.cos(t), np.full_like(t, y), radius * np.sin(t)])
+    t = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    held = lambda under: sum(band_lengths(g, g.pattern_uv, under).values())
+    assert held([]) == pytest.approx(cut)
+    # a top tucked in under the band, 5 % larger round than the band was cut: the band is let out to pass round it
+    tucked = ring(1.05 * R, H + 0.5)
+    assert held([tucked]) == pytest.approx(1.05 * cut * np.cos(np.pi / 400) + WAISTBAND_EASE, rel=1e-3)
+    # not what lies outside the band (a top worn over it), nor under it but out of the band's height, nor a smaller layer
+    assert held([ring(1.5 * R, H + 0.5), ring(1.05 * R, H + 0.5 - 0.1), ring(0.8 * R, H + 0.5)]) == pytest.approx(cut)
+
+
 def test_pattern_is_stored_in_the_garment_layer_and_read_back(tmp_path):
     from pxr import Usd, UsdGeom
 

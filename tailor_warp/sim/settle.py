@@ -12,7 +12,8 @@ full gravity (a ramp would unload it and let it spring back first). The first pa
 without friction against the body: a garment the fit left where friction alone holds it (a
 waistband longer than the waist it sits on) slides to where the body's shape holds it, instead of
 stopping short under the static rule and creeping on in every later drape; the later passes have
-the fabrics' friction. Where the fabric has slack it
+the fabrics' friction. A waistband keeps its cut length in every flatten, let out to pass round a
+garment worn under it, and is interfaced (:mod:`tailor_warp.waistband`). Where the fabric has slack it
 folds; where the fit left it curved in a way the pattern cannot sew, it relaxes. The last frame
 becomes the garment's ``vertices``; the fitted shape stays in ``fitted_vertices``.
 """
@@ -77,11 +78,12 @@ def panel_of_uv(garment: Garment) -> np.ndarray:
     return out
 
 
-def _reflattened(garment: Garment, template: np.ndarray | None) -> tuple[Garment, dict | None]:
-    """The garment with its pattern flattened again from its vertices (st repacked from it)."""
+def _reflattened(garment: Garment, template: np.ndarray | None, under: list[np.ndarray]) -> tuple[Garment, dict | None]:
+    """The garment with its pattern flattened again from its vertices (st repacked from it); ``under``
+    are the other garments' vertices, which its waistband passes round where it is worn over them."""
     if garment.pattern_uv is None:
         return garment, None
-    pattern, report = flattened_pattern(garment, template)
+    pattern, report = flattened_pattern(garment, template, under)
     # the texture layout follows the pattern it packs, so st and the pattern keep one shape
     return dataclasses.replace(garment, pattern_uv=pattern, uv=pack_pieces(pattern, panel_of_uv(garment))), report.to_dict()
 
@@ -106,8 +108,8 @@ def settle(body: Body, garments: list[Garment], settings: DrapeSettings = SETTLE
     models = SceneCache()  # one Newton model for every pass: the meshes stay, their rest shapes change
     for done in range(passes):
         flattened = []
-        for g, template in zip(current, templates):
-            g, report = _reflattened(g, template)
+        for k, (g, template) in enumerate(zip(current, templates)):
+            g, report = _reflattened(g, template, [o.vertices for o in current[:k] + current[k + 1:]])
             flattened.append(g)
             details[g.name]["flatten"] = report
         cloths = [Cloth(g.name, g.vertices, g.faces, garment_fabric(g, None), pattern=garment_pattern(g), interfaced=band)
