@@ -2,7 +2,7 @@
 
 A waistband holds a garment up by being shorter than the hips below it, and by not stretching: it
 is a strip cut to the waist's girth plus a little ease (:data:`~tailor_warp.garments.designs.WAISTBAND_EASE`)
-and stiffened with interfacing. Two rules follow for a garment whose pattern is flattened again
+and stiffened with interfacing. Three rules follow for a garment whose pattern is flattened again
 from its 3D shape and draped on it:
 
 - The band keeps its cut length. The placement and the fit leave it standing off the body, longer
