@@ -3,13 +3,36 @@
 trimesh's ``face_adjacency`` drops edges shared by more than two faces, and libigl's
 ``triangle_triangle_adjacency`` keeps one neighbour per side; the losses and the fit report need
 every pair of faces meeting at an edge, non-manifold ones included. The stretch of a triangle
-against its rest shape is read by the drape's checks and by the pattern re-flattening alike.
+against its rest shape is read by the drape's checks and by the pattern re-flattening alike; the
+mesher and the waistband test points against a 2D outline, the sewing and the waistband read each
+edge's length in the flat pattern.
 """
 
 from __future__ import annotations
 
 import igl
 import numpy as np
+
+
+def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Even-odd test of ``points`` (N, 2) against the closed ``polygon`` (M, 2)."""
+    a = polygon
+    b = np.roll(polygon, -1, axis=0)
+    x, y = points[:, 0:1], points[:, 1:2]
+    crosses = (a[None, :, 1] > y) != (b[None, :, 1] > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_at = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+    return (np.count_nonzero(crosses & (x < x_at), axis=1) % 2) == 1
+
+
+def pattern_edge_lengths(faces: np.ndarray, uv_faces: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unique mesh edges and their length in the flat pattern (averaged over the faces using them)."""
+    _, edges, edge_of, _, _ = igl.unique_edge_map(faces)
+    # igl's directed edges are the three sides opposite each corner, column by column
+    t = np.concatenate([uv_faces[:, [1, 2]], uv_faces[:, [2, 0]], uv_faces[:, [0, 1]]])
+    lengths = np.linalg.norm(uv[t[:, 0]] - uv[t[:, 1]], axis=1)
+    rest = np.bincount(edge_of, weights=lengths, minlength=len(edges)) / np.bincount(edge_of, minlength=len(edges))
+    return edges, rest
 
 
 def edge_face_pairs(faces: np.ndarray) -> np.ndarray:

@@ -1,8 +1,8 @@
 """A waistband: the finished top edge that holds a skirt or a pair of trousers up.
 
 A waistband holds a garment up by being shorter than the hips below it, and by not stretching: it
-is a strip cut to the waist's girth plus a little ease (:data:`~tailor_warp.garments.designs.WAISTBAND_EASE`)
-and stiffened with interfacing. Three rules follow for a garment whose pattern is flattened again
+is a strip cut to the waist's girth plus a little ease (:data:`WAISTBAND_EASE`, which the patterns in
+:mod:`tailor_warp.garments.designs` are cut with) and stiffened with interfacing. Three rules follow for a garment whose pattern is flattened again
 from its 3D shape and draped on it:
 
 - The band keeps its cut length. The placement and the fit leave it standing off the body, longer
@@ -23,12 +23,15 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import ConvexHull
 
-from tailor_warp.garments.designs import WAISTBAND_EASE
-from tailor_warp.garments.sizing import section
+from tailor_warp.mesh import pattern_edge_lengths, points_in_polygon
 from tailor_warp.types import Garment
 
 BAND_OPENINGS = ("waist",)  # boundary labels finished with a waistband
+# a waistband is cut this much over the body's girth where it sits (a finger slides under it): the
+# body widens below it, so the band holds the garment up; a looser one slides down to the hips
+WAISTBAND_EASE = 0.02
 BAND_REACH = 0.10  # m along the garment: how far below a band drawn in the panels narrow with it
 BAND_WIDTH = 0.03  # m, a waistband's width: the strip below the top edge that is interfaced
 # N/m, the least tensile stiffness of an interfaced band: a woven fusible interfacing on the fabric,
@@ -50,29 +53,17 @@ def _distance_from(garment: Garment, loop: np.ndarray, limit: float) -> np.ndarr
 
 
 def _lengths_in(garment: Garment, pattern: np.ndarray) -> dict[tuple[int, int], float]:
-    """Per 3D edge (smaller vertex first), its length in ``pattern`` (one side's, where it is sewn)."""
-    faces, uv_faces = np.asarray(garment.faces, dtype=np.int64), np.asarray(garment.uv_faces, dtype=np.int64)
-    nxt = [1, 2, 0]
-    a, b = faces.ravel(), faces[:, nxt].ravel()
-    length = np.linalg.norm(pattern[uv_faces.ravel()] - pattern[uv_faces[:, nxt].ravel()], axis=1)
-    return dict(zip(zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist()), length.tolist()))
-
-
-def _inside(points: np.ndarray, ring: np.ndarray) -> np.ndarray:
-    """Which 2D ``points`` (N, 2) lie inside the closed polygon ``ring`` (M, 2) (even-odd rule)."""
-    a, b = ring, np.roll(ring, -1, axis=0)
-    x, y = points[:, :1], points[:, 1:]
-    straddles = (a[:, 1] > y) != (b[:, 1] > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cross_x = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-    return (straddles & (x < cross_x)).sum(axis=1) % 2 == 1
+    """Per 3D edge (smaller vertex first), its length in ``pattern``."""
+    edges, lengths = pattern_edge_lengths(np.asarray(garment.faces), np.asarray(garment.uv_faces), pattern)
+    return dict(zip(map(tuple, np.sort(edges, axis=1).tolist()), lengths.tolist()))
 
 
 def band_lengths(garment: Garment, cut: np.ndarray, under: list[np.ndarray] = ()) -> dict[tuple[int, int], float]:
     """Per waistband edge (its 3D vertices, smaller first), the length it is held at: its length in the
     pattern ``cut`` (T, 2), scaled up where the band's loop must pass round the points ``under``
     (other garments' vertices): to the girth of those of them inside the band within
-    :data:`BAND_WIDTH` of its height, plus :data:`~tailor_warp.garments.designs.WAISTBAND_EASE`."""
+    :data:`BAND_WIDTH` of its height (the perimeter of their convex hull, as a tape reads it), plus
+    :data:`WAISTBAND_EASE`."""
     v = np.asarray(garment.vertices, dtype=np.float64)
     length_in_cut = _lengths_in(garment, np.asarray(cut, dtype=np.float64))
     inner = np.concatenate([np.asarray(u, dtype=np.float64).reshape(-1, 3) for u in under]) if len(under) else np.zeros((0, 3))
@@ -83,7 +74,8 @@ def band_lengths(garment: Garment, cut: np.ndarray, under: list[np.ndarray] = ()
         cut_length = sum(length_in_cut[e] for e in edges)
         height = v[loop, 1].mean()
         near = inner[np.abs(inner[:, 1] - height) < BAND_WIDTH][:, [0, 2]]
-        girth = section(near[_inside(near, v[loop][:, [0, 2]])])[0] if len(near) else 0.0
+        inside = near[points_in_polygon(near, v[loop][:, [0, 2]])]
+        girth = ConvexHull(inside).area if len(inside) >= 3 else 0.0  # a 2D hull's "area" is its perimeter
         scale = max(1.0, (girth + WAISTBAND_EASE) / cut_length) if girth > 0.0 else 1.0
         out.update({e: length_in_cut[e] * scale for e in edges})
     return out
@@ -118,5 +110,5 @@ def interfaced_faces(garment: Garment) -> np.ndarray | None:
     return near[np.asarray(garment.faces)].all(axis=1)
 
 
-__all__ = ["BAND_OPENINGS", "BAND_REACH", "BAND_WIDTH", "INTERFACING_STRETCH", "band_drawn_in", "band_lengths", "band_loops",
+__all__ = ["BAND_OPENINGS", "BAND_REACH", "BAND_WIDTH", "INTERFACING_STRETCH", "WAISTBAND_EASE", "band_drawn_in", "band_lengths", "band_loops",
            "interfaced_faces"]

@@ -119,8 +119,7 @@ def test_a_waistband_keeps_its_cut_length_when_flattened_from_a_looser_shape():
 
 
 def test_a_waistband_worn_over_another_garment_passes_round_it():
-    from tailor_warp.garments.designs import WAISTBAND_EASE
-    from tailor_warp.waistband import band_lengths
+    from tailor_warp.waistband import WAISTBAND_EASE, band_lengths
 
     g = tube()
     top = np.flatnonzero(np.isclose(g.vertices[:, 1], H + 0.5))

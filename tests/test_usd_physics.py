@@ -65,16 +65,15 @@ def test_the_garment_carries_its_fabric_in_si_units(avatar):
     assert UsdPhysics.MassAPI(prim).GetDensityAttr().Get() == pytest.approx(0.14 / 0.3e-3, rel=0.02)
 
 
-def test_a_waistband_is_named_with_its_interfacing_and_a_top_has_none(tmp_path, avatar):
+def test_a_waistband_is_named_with_its_interfacing_and_a_top_has_none(tmp_path, avatar, default_tshirt):
     from pxr import UsdGeom
 
-    from tailor_warp.body import build_body
     from tailor_warp.garments import build_garment
 
     shirt, path = avatar
+    body = default_tshirt[0]
     shirt_mesh = UsdGeom.Mesh(Usd.Stage.Open(str(path)).GetPrimAtPath(f"{GARMENTS_PATH}/{garment_id(shirt.name)}"))
     assert UsdGeom.Subset.GetGeomSubsets(shirt_mesh, UsdGeom.Tokens.face, "tailor:interfacing") == []
-    body = build_body()
     skirt = build_garment("skirt_aline", body, device="cpu")
     skirt_path = write_avatar(tmp_path / "avatar", body)
     write_garment_layer(skirt_path, skirt, fabric=fabric_named("chiffon"))

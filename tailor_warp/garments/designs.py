@@ -21,6 +21,7 @@ from tailor_warp.errors import InvalidParameterError, check_range, unknown_name_
 from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, curve, line
 from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
+from tailor_warp.waistband import WAISTBAND_EASE
 
 # princess seams: at this share of a half bodice panel's width from the centre below the waist (where
 # they meet the armhole is the design's ``princess_armhole``)
@@ -34,9 +35,6 @@ MAX_SPREAD = 0.95  # of a full circle: the most an annulus skirt's panels, laid 
 # cannot buckle into folds at a cloth mesh's resolution, so the folds are placed and the drape finishes them
 HANG_SPREAD = 0.3
 FLUTE_WIDTH = 0.16  # m of the mean hem circumference per flute
-# a waistband is cut this much over the body's girth where it sits (a finger slides under it): the
-# body widens below it, so the band holds the garment up; a looser one slides down to the hips
-WAISTBAND_EASE = 0.02
 # the least crotch extension of a trouser front and back panel, where the seat alone is as wide as the thigh
 MIN_CROTCH_EXTENSION = {"front": 0.03, "back": 0.05}
 

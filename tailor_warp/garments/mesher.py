@@ -16,20 +16,10 @@ import numpy as np
 from scipy.spatial import Delaunay, cKDTree
 
 from tailor_warp.errors import InvalidMeshError
+from tailor_warp.mesh import points_in_polygon
 
 BOUNDARY_CLEARANCE = 0.6  # x h: interior points closer to the outline than this are dropped
 SMOOTHING_PASSES = 6
-
-
-def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Even-odd test of ``points`` (N, 2) against the closed ``polygon`` (M, 2)."""
-    a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    x, y = points[:, 0:1], points[:, 1:2]
-    crosses = (a[None, :, 1] > y) != (b[None, :, 1] > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_at = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
-    return (np.count_nonzero(crosses & (x < x_at), axis=1) % 2) == 1
 
 
 def _inside_chunked(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:

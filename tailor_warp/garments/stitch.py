@@ -20,6 +20,7 @@ from tailor_warp.garments.mesher import triangulate_outline
 from tailor_warp.garments.pattern import Pattern
 from tailor_warp.garments.placement import place_panel
 from tailor_warp.garments.sizing import Sizes
+from tailor_warp.mesh import pattern_edge_lengths
 
 MIRROR = np.array([-1.0, 1.0, 1.0])
 
@@ -174,7 +175,7 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
     if (mirror[mirror] != np.arange(len(mirror))).any():
         raise InvalidMeshError(f"pattern {pattern.name!r}: the sewn mesh is not mirror symmetric")
 
-    edges, rest = _edges_and_rest_lengths(faces, uv_faces, pattern_uv)
+    edges, rest = pattern_edge_lengths(faces, uv_faces, pattern_uv)
     labels = {}
     for ref, label in pattern.boundaries.items():
         one_sided = pattern.panel(ref[0]).fold is None
@@ -186,16 +187,6 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
     boundaries = _labelled_loops(faces, labels, pattern.name)
     return StitchedMesh(vertices, faces.astype(np.int32), pattern_uv, uv_faces.astype(np.int32), piece_of_uv,
                         [p.name for p in pieces], panel_of_face.astype(np.int32), boundaries, mirror.astype(np.int32), rest, edges)
-
-
-def _edges_and_rest_lengths(faces: np.ndarray, uv_faces: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unique mesh edges and their length in the flat pattern (averaged over the faces using them)."""
-    _, edges, edge_of, _, _ = igl.unique_edge_map(faces)
-    # igl's directed edges are the three sides opposite each corner, column by column
-    t = np.concatenate([uv_faces[:, [1, 2]], uv_faces[:, [2, 0]], uv_faces[:, [0, 1]]])
-    lengths = np.linalg.norm(uv[t[:, 0]] - uv[t[:, 1]], axis=1)
-    rest = np.bincount(edge_of, weights=lengths, minlength=len(edges)) / np.bincount(edge_of, minlength=len(edges))
-    return edges, rest
 
 
 def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
