@@ -55,13 +55,20 @@ def seam_edges(faces: np.ndarray, uv_faces: np.ndarray, panel_of_face: np.ndarra
     a, b = np.stack([u_lo[first], u_hi[first]], axis=1), np.stack([u_lo[second], u_hi[second]], axis=1)
     pa, pb = panel_of_face[face[first]], panel_of_face[face[second]]
     # side a on the panel listed first, so one seam's edges all face the same way; a panel sewn to
-    # itself has its two sides on two separate runs of its outline: side a on the run found first
+    # itself has its two sides on two separate runs of its outline (a dart's meet at its tip, the
+    # point both sides share, which therefore links neither): side a on the run found first
     own = pa == pb
     both = np.concatenate([a[own], b[own]])
+    tips = np.unique(a[own][a[own] == b[own]])
     n = int(uv_faces.max()) + 1
-    _, run = connected_components(coo_matrix((np.ones(len(both)), (both[:, 0], both[:, 1])), shape=(n, n)), directed=False)
+    link = ~np.isin(both, tips).any(axis=1)
+    _, run = connected_components(coo_matrix((np.ones(int(link.sum())), (both[link, 0], both[link, 1])), shape=(n, n)), directed=False)
+
+    def run_of(edges: np.ndarray) -> np.ndarray:
+        return run[np.where(np.isin(edges[:, 0], tips), edges[:, 1], edges[:, 0])]
+
     swap = pa > pb
-    swap[own] = run[a[own, 0]] > run[b[own, 0]]
+    swap[own] = run_of(a[own]) > run_of(b[own])
     a[swap], b[swap] = b[swap].copy(), a[swap].copy()
     pa, pb = np.minimum(pa, pb), np.maximum(pa, pb)
     return SeamEdges(a=a, b=b, panel_a=pa, panel_b=pb)

@@ -9,6 +9,7 @@ libigl point-to-mesh distances for posing.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -101,6 +102,21 @@ def test_pattern_rejects_open_or_clockwise_outlines():
     bow_tie = [(0, 0), (1, 0), (0.2, 1), (0.2, -0.5), (0.6, -0.5), (0, 1)]  # counter-clockwise overall, but crossing
     with pytest.raises(InvalidParameterError, match="crosses itself"):
         Panel("p", [line(f"e{k}", bow_tie[k], bow_tie[(k + 1) % 6]) for k in range(6)], Placement("torso"))
+
+
+def test_pattern_rejects_a_dart_off_its_panel():
+    from tailor_warp.garments.pattern import Dart, Panel, Pattern, Placement, line
+
+    square = Panel("p", [line("hem", (0, 0), (1, 0)), line("side", (1, 0), (1, 1)), line("top", (1, 1), (0, 1)),
+                         line("other", (0, 1), (0, 0))], Placement("torso"))
+    open_edges = {("p", e): e for e in ("hem", "side", "top", "other")}
+    start, tip = Dart("p", "top", 0.25, 0.4).line(square)
+    np.testing.assert_allclose(start, [0.75, 1.0])
+    np.testing.assert_allclose(tip, [0.75, 0.6])  # down the grain, into the panel
+    for dart, words in ((Dart("p", "top", 0.5, 1.2), "deeper than the panel"), (Dart("p", "top", 1.0, 0.2), "expected 0 < at < 1"),
+                        (Dart("p", "collar", 0.5, 0.2), "has no edge 'collar'")):
+        with pytest.raises(InvalidParameterError, match=words):
+            Pattern("square", "upper", [square], [], open_edges, darts=[dart])
 
 
 # ----------------------------------------------------------------------------- acceptance checks
@@ -238,6 +254,78 @@ def test_bottoms_are_cut_to_the_body_at_the_waist_and_seat(template, bodies):
             lo, hi = horizontal_extent(outline, np.array([hip_y - waist_y]))
             widths.append(float(hi[0] - lo[0]))
         assert 2.0 * sum(widths) == pytest.approx(_tape_measure(body, hip_y) + params["ease"], abs=0.015)
+
+
+def test_trousers_back_darts_are_slits_in_the_pattern_that_a_full_seat_opens(bodies, built):
+    """Each back panel's dart: a seam of the panel to itself from its waistband into the panel, cut in the
+    pattern only (the 3D garment is the one built without darts); flattened from a fuller seat, it opens
+    into a wedge and the back panels are less strained than without darts."""
+    from tailor_warp.flatten import flattened_pattern, pattern_strain, vertex_of_uv
+    from tailor_warp.garments import build_garment
+    from tailor_warp.sewing import garment_seams
+
+    darted, plain = built("trousers"), build_garment("trousers", bodies["average"], {"back_darts": 0.0})
+    np.testing.assert_array_equal(darted.vertices, plain.vertices)
+    np.testing.assert_array_equal(darted.faces, plain.faces)
+    seams = garment_seams(darted)
+    own = seams.panel_a == seams.panel_b
+    assert not (garment_seams(plain).panel_a == garment_seams(plain).panel_b).any()
+    depth = darted.design["back_darts"]
+    sewn_into = vertex_of_uv(darted.faces, darted.uv_faces, len(darted.pattern_uv))
+    waist = set(np.concatenate(darted.boundaries["waist"]).tolist())
+    assert sorted(darted.panels[p] for p in np.unique(seams.panel_a[own])) == ["back_leg_left", "back_leg_right"]
+    for p in np.unique(seams.panel_a[own]):
+        a, b = seams.a[own & (seams.panel_a == p)], seams.b[own & (seams.panel_a == p)]
+        assert (sewn_into[a] == sewn_into[b]).all()  # both sides sewn into the same 3D edges
+        tip = set(a.ravel().tolist()) & set(b.ravel().tolist())
+        assert len(tip) == 1  # the sides meet only at the tip
+        ends = [v for v in set(a.ravel().tolist()) if (a == v).sum() == 1 and v not in tip]
+        assert len(ends) == 1 and sewn_into[ends[0]] in waist  # side a runs from the waistband to the tip
+        leg = np.linalg.norm(darted.pattern_uv[a[:, 1]] - darted.pattern_uv[a[:, 0]], axis=1).sum()
+        reach = np.linalg.norm(darted.pattern_uv[ends[0]] - darted.pattern_uv[next(iter(tip))])
+        assert reach == pytest.approx(depth, abs=0.01) and leg < 1.2 * reach  # along mesh edges, near its line
+    # a seat 3 cm fuller than the body's, over each buttock 15 cm below the waistband
+    v = darted.vertices
+    seat_y = v[np.concatenate(darted.boundaries["waist"]), 1].mean() - 0.15
+    fuller = 0.03 * np.exp(-(((v[:, 1] - seat_y) / 0.07) ** 2 + ((np.abs(v[:, 0]) - 0.08) / 0.07) ** 2)) * (v[:, 2] < v[:, 2].mean())
+    strain = {}
+    for name, g in (("darted", darted), ("plain", plain)):
+        g = dataclasses.replace(g, vertices=v - fuller[:, None] * [0.0, 0.0, 1.0])
+        pattern, _ = flattened_pattern(g)
+        on_back = np.isin(g.panel_of_face, [i for i, n in enumerate(g.panels) if n.startswith("back")])
+        strain[name] = np.percentile(pattern_strain(g.vertices, g.faces, g.uv_faces, pattern)[on_back], 95)
+        if name == "darted":
+            assert np.linalg.norm(pattern[seams.a[own, 0]] - pattern[seams.b[own, 0]], axis=1).max() > 0.01  # opened
+    assert strain["darted"] < strain["plain"] - 0.005
+
+
+def test_seams_are_sewn_at_the_mean_of_their_panels_flattenings_never_shorter_than_in_3d(built):
+    """The trousers' re-flatten against libigl's ARAP of each panel alone: every sewn edge's two sides at the mean
+    of the lengths the two panels' own flattenings give it, or at its 3D length where that is longer (the
+    crotch's saddle, flattened alone, shortens its seam: held shorter, the seam would stretch in the drape)."""
+    import igl
+
+    from tailor_warp.flatten import ARAP_ITERATIONS, flattened_pattern, vertex_of_uv
+    from tailor_warp.sewing import garment_seams
+    from tailor_warp.waistband import band_drawn_in, band_lengths
+
+    g = built("trousers")
+    pattern, _ = flattened_pattern(g)
+    sewn_into = vertex_of_uv(g.faces, g.uv_faces, len(g.pattern_uv))
+    points = band_drawn_in(g, band_lengths(g, g.pattern_uv))[sewn_into]  # the shape the flatten starts from
+    own = np.zeros_like(g.pattern_uv)
+    for p in range(len(g.panels)):
+        used, local = np.unique(g.uv_faces[g.panel_of_face == p], return_inverse=True)
+        data = igl.ARAPData()
+        data.max_iter = ARAP_ITERATIONS
+        igl.arap_precomputation(points[used], local.reshape(-1, 3).astype(np.int64), 2, np.array([0], dtype=np.int32), data)
+        own[used] = igl.arap_solve(np.ascontiguousarray(g.pattern_uv[used][[0]]), data, np.ascontiguousarray(g.pattern_uv[used]))
+    seams = garment_seams(g)
+    edge = lambda uv, e: np.linalg.norm(uv[e[:, 1]] - uv[e[:, 0]], axis=1)
+    mean, in_3d = 0.5 * (edge(own, seams.a) + edge(own, seams.b)), edge(points, seams.a)
+    assert (mean < in_3d - 2e-4).sum() > 10 and (mean > in_3d + 2e-4).sum() > 10  # both rules are at work
+    np.testing.assert_allclose(edge(pattern, seams.a), np.maximum(mean, in_3d), atol=2e-4)
+    np.testing.assert_allclose(edge(pattern, seams.b), edge(pattern, seams.a), atol=1e-9)
 
 
 def test_a_gored_skirt_shares_the_girth_equally_and_sews_seams_of_one_length(bodies):

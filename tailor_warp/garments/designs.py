@@ -18,7 +18,7 @@ import numpy as np
 
 from tailor_warp import words
 from tailor_warp.errors import InvalidParameterError, check_range, unknown_name_error
-from tailor_warp.garments.pattern import Edge, Panel, Pattern, Placement, Seam, curve, line
+from tailor_warp.garments.pattern import Dart, Edge, Panel, Pattern, Placement, Seam, curve, line
 from tailor_warp.garments.placement import shoulder_excess, shoulder_line
 from tailor_warp.garments.sizing import Sizes
 from tailor_warp.waistband import WAISTBAND_EASE
@@ -356,6 +356,9 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
     Panel u = 0 is the leg's crease; the front's outer side is at +u. The back takes the larger
     share of the seat and thigh, as trousers are cut. ``waist_y`` and ``waist_girth`` place and size
     a waist that is sewn to a bodice (a jumpsuit's) instead of finished with a waistband.
+    ``back_darts`` (m) is the depth of a dart from the middle of each back panel's waistband (none
+    under a bodice): without one, the back cannot take a full seat's curve below a waistband held
+    at the waist and shears across it.
     """
     h, g = sizes.heights, sizes.girths
     ease = design["ease"]
@@ -418,7 +421,10 @@ def trousers(sizes: Sizes, name: str, category: str, design: dict, waist_y: floa
               *(Seam((panel, edge), (panel, edge)) for panel in ("front_leg", "back_leg") for edge in ("centre", "crotch"))]
     boundaries = {("front_leg", "hem"): "hem", ("back_leg", "hem"): "hem",
                   ("front_leg", "waist"): "waist", ("back_leg", "waist"): "waist"}
-    return Pattern(name, category, [front, back], seams, boundaries, dict(design))
+    # a back dart halfway along each back waist, ending short of the seat's fullest line
+    depth = min(design.get("back_darts", 0.0), 0.8 * (top_y - hip_y))
+    darts = [Dart("back_leg", "waist", 0.5, depth)] if depth > 0.0 and waist_y is None else []
+    return Pattern(name, category, [front, back], seams, boundaries, dict(design), darts)
 
 
 def skirt(sizes: Sizes, name: str, category: str, design: dict) -> Pattern:
@@ -593,4 +599,5 @@ RANGES = {
     "gores": (2.0, 16.0), "princess": (0.0, 1.0), "princess_armhole": (0.2, 0.8), "elbow_seam": (0.0, 1.0), "ease": (-0.05, 0.6), "sleeve_ease": (0.0, 0.4), "flare": (0.6, 6.0), "neckline": (0.0, 0.35),
     "back_neckline": (0.0, 0.3), "neck_width": (-0.02, 0.12), "strap_width": (0.0, 0.15), "length_offset": (-0.4, 0.4),
     "waist_shaping": (0.0, 1.0), "armhole_depth": (0.1, 0.35), "rise_drop": (-0.05, 0.2), "crotch_drop": (0.0, 0.12),
+    "back_darts": (0.0, 0.2),
 }

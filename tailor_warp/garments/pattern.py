@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tailor_warp.errors import InvalidParameterError
+from tailor_warp.mesh import points_in_polygon
 
 # Bézier curves are sampled this densely before arc-length resampling: fine enough that the
 # resampled points lie within a fraction of a millimetre of the true curve.
@@ -168,6 +169,32 @@ class Seam:
 
 
 @dataclass
+class Dart:
+    """A dart: a wedge sewn closed so a flat panel takes a doubly curved shape (trousers' back over the seat).
+
+    It runs from the point a fraction ``at`` of the way along ``edge`` of ``panel`` straight along the
+    grain into the panel, ``depth`` meters long. It is cut as a slit with no intake: the panel's
+    shape at build is the same without it, and each flatten of the fitted or draped shape
+    (:mod:`tailor_warp.flatten`) opens it as wide as that shape needs, as a tailor takes in a dart
+    on the body it is fitted to.
+    """
+
+    panel: str
+    edge: str
+    at: float
+    depth: float
+
+    def line(self, panel: Panel) -> tuple[np.ndarray, np.ndarray]:
+        """The dart's start on its edge and its tip, in ``panel``'s coordinates."""
+        dense = panel.edge(self.edge).dense()
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+        start = np.array([np.interp(self.at * arc[-1], arc, dense[:, k]) for k in range(2)])
+        outline = np.concatenate([e.dense()[:-1] for e in panel.edges])
+        inward = 1.0 if outline[:, 1].mean() > start[1] else -1.0  # along the grain, into the panel
+        return start, start + [0.0, inward * self.depth]
+
+
+@dataclass
 class Pattern:
     """A garment's half pattern: panels, seams, and the label of every edge left open.
 
@@ -182,6 +209,7 @@ class Pattern:
     seams: list[Seam]
     boundaries: dict[tuple[str, str], str]
     design: dict[str, float] = field(default_factory=dict)
+    darts: list[Dart] = field(default_factory=list)
 
     def panel(self, name: str) -> Panel:
         for p in self.panels:
@@ -206,6 +234,16 @@ class Pattern:
                 ref = (p.name, e.name)
                 if e.name != p.fold and ref not in used and ref not in self.boundaries:
                     raise InvalidParameterError(f"pattern {self.name!r}: edge {ref} is neither sewn nor labelled open")
+        for dart in self.darts:
+            panel = self.panel(dart.panel)
+            panel.edge(dart.edge)
+            if not (0.0 < dart.at < 1.0 and dart.depth > 0.0):
+                raise InvalidParameterError(f"pattern {self.name!r}: dart on {dart.panel}.{dart.edge} at {dart.at} with depth {dart.depth} m: "
+                                            "expected 0 < at < 1 and a positive depth")
+            outline = np.concatenate([e.dense()[:-1] for e in panel.edges])
+            if not points_in_polygon(dart.line(panel)[1][None], outline)[0]:
+                raise InvalidParameterError(f"pattern {self.name!r}: the dart on {dart.panel}.{dart.edge} is {dart.depth} m deep, "
+                                            "deeper than the panel: expected its tip inside the panel")
 
 
 def _self_intersects(ring: np.ndarray) -> bool:

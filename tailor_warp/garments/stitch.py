@@ -16,6 +16,7 @@ import igl
 import numpy as np
 
 from tailor_warp.errors import InvalidMeshError
+from tailor_warp.garments.darts import cut_darts
 from tailor_warp.garments.mesher import triangulate_outline
 from tailor_warp.garments.pattern import Pattern
 from tailor_warp.garments.placement import place_panel
@@ -172,6 +173,8 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
     mirror_uv = np.concatenate([offsets[index[p.mirror_piece]] + p.mirror for p in pieces])
     mirror = np.full(len(unique), -1)
     mirror[weld] = weld[mirror_uv]
+    # darts cut the pattern only: a slit point's twin is sewn into the same 3D vertex
+    pattern_uv, uv_faces, piece_of_uv = cut_darts(pattern, [p.name for p in pieces], pattern_uv, uv_faces, piece_of_uv)
     if (mirror[mirror] != np.arange(len(mirror))).any():
         raise InvalidMeshError(f"pattern {pattern.name!r}: the sewn mesh is not mirror symmetric")
 
