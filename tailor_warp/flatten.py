@@ -34,7 +34,7 @@ import numpy as np
 
 from tailor_warp.arap import arap_uv
 from tailor_warp.mesh import principal_stretches
-from tailor_warp.sewing import garment_seams, panel_outlines, seam_length_mismatch
+from tailor_warp.sewing import SeamEdges, garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.types import Garment
 from tailor_warp.waistband import band_drawn_in, band_lengths
 
@@ -114,6 +114,18 @@ def _redrawn_outline(loop_uv: np.ndarray, target: np.ndarray, sewn: np.ndarray) 
     return out - out.mean(axis=0) + loop_uv.mean(axis=0)
 
 
+def seam_lengths(seams: SeamEdges, free_length: dict[tuple[int, int], float], points: np.ndarray) -> dict[tuple[int, int], float]:
+    """Per sewn pattern edge (its uv points, smaller first), the length both its sides are redrawn at: the
+    mean of its two sides' ``free_length`` (each panel flattened alone), or its length in 3D (``points``, per
+    pattern point) where that is longer (the module's rule)."""
+    out = {}
+    for side, other in ((seams.a, seams.b), (seams.b, seams.a)):
+        for (i, j), (k, m) in zip(side.tolist(), other.tolist()):
+            mean = 0.5 * (free_length[(min(i, j), max(i, j))] + free_length[(min(k, m), max(k, m))])
+            out[(min(i, j), max(i, j))] = max(mean, float(np.linalg.norm(points[i] - points[j])))
+    return out
+
+
 def flattened_pattern(garment: Garment, template: np.ndarray | None = None, under: list[np.ndarray] = ()) -> tuple[np.ndarray, FlattenReport]:
     """The pattern (T, 2) [m] flattened from ``garment.vertices``, and how it compares.
 
@@ -147,11 +159,7 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None, unde
         for loop in outlines[p]:
             for a, b in zip(loop.tolist(), np.roll(loop, -1).tolist()):
                 free_length[(min(a, b), max(a, b))] = float(np.linalg.norm(free[position[a]] - free[position[b]]))
-    seam_length = {}  # per sewn pattern edge, the length both its sides are redrawn at (see the module's rule)
-    for side, other in ((seams.a, seams.b), (seams.b, seams.a)):
-        for (i, j), (k, m) in zip(side.tolist(), other.tolist()):
-            mean = 0.5 * (free_length[(min(i, j), max(i, j))] + free_length[(min(k, m), max(k, m))])
-            seam_length[(min(i, j), max(i, j))] = max(mean, float(np.linalg.norm(points[i] - points[j])))
+    seam_length = seam_lengths(seams, free_length, points)
     new = old.copy()
     for p, used, faces, pts, free in panels:
         position = {int(u): k for k, u in enumerate(used)}
@@ -183,4 +191,4 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None, unde
     return new, report
 
 
-__all__ = ["ARAP_ITERATIONS", "FlattenReport", "flattened_pattern", "pattern_strain", "pattern_stretches", "vertex_of_uv"]
+__all__ = ["ARAP_ITERATIONS", "FlattenReport", "flattened_pattern", "pattern_strain", "pattern_stretches", "seam_lengths", "vertex_of_uv"]
