@@ -21,15 +21,15 @@ from tailor_warp.errors import InvalidMeshError
 from tailor_warp.garments.pattern import Pattern
 
 
-def _slit(pattern_uv: np.ndarray, uv_faces: np.ndarray, points: np.ndarray, start: np.ndarray, tip: np.ndarray) -> set[tuple[int, int]]:
+def _slit(pattern_uv: np.ndarray, uv_faces: np.ndarray, piece_points: np.ndarray, start: np.ndarray, tip: np.ndarray) -> set[tuple[int, int]]:
     """The uv edges (smaller index first) of the path through the triangles ``uv_faces`` from the
-    point ``points`` nearest ``start`` to the one nearest ``tip``."""
+    point of ``piece_points`` nearest ``start`` to the one nearest ``tip``."""
     edges = np.sort(uv_faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
     length = np.linalg.norm(pattern_uv[edges[:, 0]] - pattern_uv[edges[:, 1]], axis=1)
     n = len(pattern_uv)
     graph = sp.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
-    first = int(points[np.argmin(np.linalg.norm(pattern_uv[points] - start, axis=1))])
-    last = int(points[np.argmin(np.linalg.norm(pattern_uv[points] - tip, axis=1))])
+    first = int(piece_points[np.argmin(np.linalg.norm(pattern_uv[piece_points] - start, axis=1))])
+    last = int(piece_points[np.argmin(np.linalg.norm(pattern_uv[piece_points] - tip, axis=1))])
     _, before = dijkstra(graph, directed=False, indices=first, return_predecessors=True)
     path = [last]
     while path[-1] != first:

@@ -201,6 +201,7 @@ class Pattern:
     ``boundaries`` maps an open edge ``(panel, edge)`` to its label (``hem``, ``neck``, ``cuff``,
     ``waist``, ``armhole``...). Labels of edges on one-sided panels get ``_left``/``_right`` when
     the pattern is mirrored (``cuff_left``); those of fold panels close around the body (``hem``).
+    ``darts`` are mirrored with their panels.
     """
 
     name: str

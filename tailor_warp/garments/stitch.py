@@ -46,7 +46,7 @@ class StitchedMesh:
 
     vertices: np.ndarray  # (V, 3)
     faces: np.ndarray  # (F, 3) into vertices
-    pattern_uv: np.ndarray  # (T, 2) meters, one per piece vertex
+    pattern_uv: np.ndarray  # (T, 2) meters, one per piece vertex (and per twin a dart's slit gives one)
     uv_faces: np.ndarray  # (F, 3) into pattern_uv
     piece_of_uv: np.ndarray  # (T,) piece index of every uv point
     panels: list[str]
