@@ -8,16 +8,10 @@ coordinates (so the grain keeps its direction and a panel never flips), and rota
 them (ARAP leaves rotation free).
 
 Sewn edges must have the same length on both sides, or sewing would gather one panel onto the
-other. Each panel is first flattened on its own; a sewn edge's two sides then meet halfway: both
-are redrawn at the mean of the lengths their panels' own flattenings gave them, or at the edge's
-3D length where that is longer (directions from those free solves; the gap this leaves in the
-closed outline is spread over the panel's open edges, a hem or a neckline, or over all its edges
-when it has none), and the interior is solved again with that outline fixed. A panel over a
-doubly curved part of the body (trousers' back over the seat) flattens with its seams longer
-than in 3D: held at their 3D length, the panel would take the difference as stretch, which the
-drape then keeps. A panel over a saddle (the crotch) flattens with them shorter; cut that short,
-the seam itself would stretch in the drape, so it keeps its 3D length
-(benchmarks/results/cpu-2026-12-25e/).
+other. Both sides of a sewn edge are flattened from the same 3D edge, so each panel's outline is
+redrawn with its sewn edges at their 3D length (directions from the free ARAP solve; the gap this
+leaves in the closed outline is spread over the panel's open edges, a hem or a neckline, or over
+all its edges when it has none), then the interior is solved again with that outline fixed.
 
 A waistband keeps the length it was cut to (:mod:`tailor_warp.waistband`): the fit and the
 placement leave it standing off the body, longer than cut, and flattened at that length every
@@ -34,7 +28,7 @@ import numpy as np
 
 from tailor_warp.arap import arap_uv
 from tailor_warp.mesh import principal_stretches
-from tailor_warp.sewing import SeamEdges, garment_seams, panel_outlines, seam_length_mismatch
+from tailor_warp.sewing import garment_seams, panel_outlines, seam_length_mismatch
 from tailor_warp.types import Garment
 from tailor_warp.waistband import band_drawn_in, band_lengths
 
@@ -114,18 +108,6 @@ def _redrawn_outline(loop_uv: np.ndarray, target: np.ndarray, sewn: np.ndarray) 
     return out - out.mean(axis=0) + loop_uv.mean(axis=0)
 
 
-def seam_lengths(seams: SeamEdges, free_length: dict[tuple[int, int], float], points: np.ndarray) -> dict[tuple[int, int], float]:
-    """Per sewn pattern edge (its uv points, smaller first), the length both its sides are redrawn at: the
-    mean of its two sides' ``free_length`` (each panel flattened alone), or its length in 3D (``points``, per
-    pattern point) where that is longer (the module's rule)."""
-    out = {}
-    for side, other in ((seams.a, seams.b), (seams.b, seams.a)):
-        for (i, j), (k, m) in zip(side.tolist(), other.tolist()):
-            mean = 0.5 * (free_length[(min(i, j), max(i, j))] + free_length[(min(k, m), max(k, m))])
-            out[(min(i, j), max(i, j))] = max(mean, float(np.linalg.norm(points[i] - points[j])))
-    return out
-
-
 def flattened_pattern(garment: Garment, template: np.ndarray | None = None, under: list[np.ndarray] = ()) -> tuple[np.ndarray, FlattenReport]:
     """The pattern (T, 2) [m] flattened from ``garment.vertices``, and how it compares.
 
@@ -143,8 +125,12 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None, unde
     held = band_lengths(garment, reference, under)
     points = band_drawn_in(garment, held)[sewn_into]
     seams = garment_seams(garment)
+    seam_length = {}
+    for side in (seams.a, seams.b):
+        for i, j in side.tolist():
+            seam_length[(min(i, j), max(i, j))] = float(np.linalg.norm(points[i] - points[j]))
+    new = old.copy()
     outlines = panel_outlines(garment.uv_faces, garment.panel_of_face, len(garment.panels))
-    panels, free_length = [], {}
     for p in range(len(garment.panels)):
         tri = np.asarray(garment.uv_faces)[garment.panel_of_face == p]
         if len(tri) == 0:
@@ -154,14 +140,6 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None, unde
         pts = np.ascontiguousarray(points[used])
         anchor = np.array([0])
         free = _rotated_onto(arap_uv(pts, faces, anchor, old[used][anchor], old[used], ARAP_ITERATIONS), old[used])
-        panels.append((p, used, faces, pts, free))
-        position = {int(u): k for k, u in enumerate(used)}
-        for loop in outlines[p]:
-            for a, b in zip(loop.tolist(), np.roll(loop, -1).tolist()):
-                free_length[(min(a, b), max(a, b))] = float(np.linalg.norm(free[position[a]] - free[position[b]]))
-    seam_length = seam_lengths(seams, free_length, points)
-    new = old.copy()
-    for p, used, faces, pts, free in panels:
         position = {int(u): k for k, u in enumerate(used)}
         fixed, fixed_uv = [], []
         for loop in outlines[p]:
@@ -169,8 +147,9 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None, unde
             pairs = [(min(a, b), max(a, b)) for a, b in zip(loop.tolist(), np.roll(loop, -1).tolist())]
             band = [held.get(tuple(sorted((int(sewn_into[a]), int(sewn_into[b]))))) for a, b in pairs]
             sewn = np.array([key in seam_length or length is not None for key, length in zip(pairs, band)])
-            target = np.array([length if length is not None else seam_length.get(key, free_length[key])
-                               for key, length in zip(pairs, band)])
+            free_len = np.linalg.norm(np.roll(free[ring], -1, axis=0) - free[ring], axis=1)
+            target = np.array([length if length is not None else seam_length.get(key, own)
+                               for key, length, own in zip(pairs, band, free_len)])
             fixed += ring
             fixed_uv.append(_redrawn_outline(free[ring], target, sewn))
         fixed_idx = np.array(fixed, dtype=np.int64)
@@ -191,4 +170,4 @@ def flattened_pattern(garment: Garment, template: np.ndarray | None = None, unde
     return new, report
 
 
-__all__ = ["ARAP_ITERATIONS", "FlattenReport", "flattened_pattern", "pattern_strain", "pattern_stretches", "seam_lengths", "vertex_of_uv"]
+__all__ = ["ARAP_ITERATIONS", "FlattenReport", "flattened_pattern", "pattern_strain", "pattern_stretches", "vertex_of_uv"]

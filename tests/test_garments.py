@@ -299,35 +299,6 @@ def test_trousers_back_darts_are_slits_in_the_pattern_that_a_full_seat_opens(bod
     assert strain["darted"] < strain["plain"] - 0.005
 
 
-def test_seams_are_sewn_at_the_mean_of_their_panels_flattenings_never_shorter_than_in_3d(built):
-    """The trousers' re-flatten against libigl's ARAP of each panel alone: every sewn edge's two sides at the mean
-    of the lengths the two panels' own flattenings give it, or at its 3D length where that is longer (the
-    crotch's saddle, flattened alone, shortens its seam: held shorter, the seam would stretch in the drape)."""
-    import igl
-
-    from tailor_warp.flatten import ARAP_ITERATIONS, flattened_pattern, vertex_of_uv
-    from tailor_warp.sewing import garment_seams
-    from tailor_warp.waistband import band_drawn_in, band_lengths
-
-    g = built("trousers")
-    pattern, _ = flattened_pattern(g)
-    sewn_into = vertex_of_uv(g.faces, g.uv_faces, len(g.pattern_uv))
-    points = band_drawn_in(g, band_lengths(g, g.pattern_uv))[sewn_into]  # the shape the flatten starts from
-    own = np.zeros_like(g.pattern_uv)
-    for p in range(len(g.panels)):
-        used, local = np.unique(g.uv_faces[g.panel_of_face == p], return_inverse=True)
-        data = igl.ARAPData()
-        data.max_iter = ARAP_ITERATIONS
-        igl.arap_precomputation(points[used], local.reshape(-1, 3).astype(np.int64), 2, np.array([0], dtype=np.int32), data)
-        own[used] = igl.arap_solve(np.ascontiguousarray(g.pattern_uv[used][[0]]), data, np.ascontiguousarray(g.pattern_uv[used]))
-    seams = garment_seams(g)
-    edge = lambda uv, e: np.linalg.norm(uv[e[:, 1]] - uv[e[:, 0]], axis=1)
-    mean, in_3d = 0.5 * (edge(own, seams.a) + edge(own, seams.b)), edge(points, seams.a)
-    assert (mean < in_3d - 2e-4).sum() > 10 and (mean > in_3d + 2e-4).sum() > 10  # both rules are at work
-    np.testing.assert_allclose(edge(pattern, seams.a), np.maximum(mean, in_3d), atol=2e-4)
-    np.testing.assert_allclose(edge(pattern, seams.b), edge(pattern, seams.a), atol=1e-9)
-
-
 def test_a_gored_skirt_shares_the_girth_equally_and_sews_seams_of_one_length(bodies):
     """A straight skirt in ``gores`` panels: as many around the body, each as wide as its share of the
     girth at the hip (a fold panel's half pattern half of it) and all together the 2-gore cut's girth,

@@ -95,52 +95,6 @@ def test_flattening_recovers_the_pattern_that_sews_the_shape():
     assert np.ptp(front[:, 1]) == pytest.approx(H, rel=0.005) and np.ptp(front[:, 0]) == pytest.approx(W, rel=0.01)
 
 
-def _libigl_flattening(points: np.ndarray, faces: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """A panel flattened on its own by libigl's ARAP (one point pinned, as many sweeps as the flatten makes)."""
-    import igl
-
-    from tailor_warp.flatten import ARAP_ITERATIONS
-
-    data = igl.ARAPData()
-    data.max_iter = ARAP_ITERATIONS
-    igl.arap_precomputation(points, faces, 2, np.array([0], dtype=np.int32), data)
-    return igl.arap_solve(np.ascontiguousarray(start[[0]]), data, np.ascontiguousarray(start))
-
-
-def test_a_seam_between_a_flat_and_a_bulged_panel_meets_halfway():
-    g = tube()
-    sewn_into = vertex_of_uv(g.faces, g.uv_faces, len(g.pattern_uv))
-    # the back bulges out between its seams like trousers over the seat: the seams stay straight and H
-    # long in 3D, but the back panel, flattened on its own, wants them longer
-    back = np.unique(g.uv_faces[g.panel_of_face == 1])
-    u, v = g.pattern_uv[back].T
-    outward = g.vertices[sewn_into[back]] * [1.0, 0.0, 1.0] / R
-    g.vertices = g.vertices.copy()
-    g.vertices[sewn_into[back]] += (0.04 * np.sin(np.pi * u / W) ** 2 * np.sin(np.pi * v / H) ** 2)[:, None] * outward
-    pattern, report = flattened_pattern(g)
-    own = np.zeros_like(g.pattern_uv)
-    for p in range(2):
-        used, local = np.unique(g.uv_faces[g.panel_of_face == p], return_inverse=True)
-        own[used] = _libigl_flattening(g.vertices[sewn_into[used]], local.reshape(-1, 3).astype(np.int64), g.pattern_uv[used])
-    seams = garment_seams(g)
-    length = lambda uv, edges: float(np.linalg.norm(uv[edges[:, 1]] - uv[edges[:, 0]], axis=1).sum())
-    front_own, back_own = length(own, seams.a if seams.panel_a[0] == 0 else seams.b), length(own, seams.b if seams.panel_a[0] == 0 else seams.a)
-    assert front_own == pytest.approx(2 * H, rel=1e-3) and back_own > 1.02 * 2 * H  # the bulge, flattened, lengthens its seams
-    # both sides sewn at the mean of the lengths the two panels' own flattenings give them (never shorter
-    # than the edge is in 3D: tests/test_garments.py's trousers find edges where that holds)
-    assert report.seam_mismatch_max < 1e-9
-    assert length(pattern, seams.a) == pytest.approx(0.5 * (front_own + back_own), rel=2e-3)
-    edge = lambda uv, e: np.linalg.norm(uv[e[:, 1]] - uv[e[:, 0]], axis=1)
-    mean = 0.5 * (edge(own, seams.a) + edge(own, seams.b))
-    in_3d = np.linalg.norm(g.vertices[sewn_into[seams.a[:, 1]]] - g.vertices[sewn_into[seams.a[:, 0]]], axis=1)
-    np.testing.assert_allclose(edge(pattern, seams.a), np.maximum(mean, in_3d), atol=2e-4)
-    # so the bulged panel takes at most half the seams' difference as stretch beyond its own flattening's
-    # (held at their 3D length instead, it took all of it)
-    stretch = lambda uv, faces: np.percentile(pattern_strain(g.vertices, g.faces[faces], g.uv_faces[faces], uv), 95)
-    on_back = g.panel_of_face == 1
-    assert stretch(pattern, on_back) - stretch(own, on_back) < 0.5 * (back_own / (2 * H) - 1)
-
-
 def test_a_waistband_keeps_its_cut_length_when_flattened_from_a_looser_shape():
     g = tube()
     top = np.flatnonzero(np.isclose(g.vertices[:, 1], H + 0.5))

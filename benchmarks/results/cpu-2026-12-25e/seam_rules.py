@@ -5,6 +5,9 @@ outline's closing gap spread over every edge instead of the open ones.
 
     python seam_rules.py SETTLED.pkl    (a settled Garment pickled by ../cpu-2026-12-25d/hem_creep.py or dart_trial.py)
 
+Runs against tailor_warp at b819dfa, where the flatten had the rule as its own function; e35c6a5's successor went
+back to e736b2b's rule (the 3D length), so the "kept" below means kept at b819dfa.
+
 Prints p95 and peak of the largest principal stretch - 1 of the 3D shape against each new pattern, the p95
 compression, the largest seam mismatch and the p95 per panel.
 """
