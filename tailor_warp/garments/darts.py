@@ -57,8 +57,9 @@ def cut_darts(pattern: Pattern, pieces: list[str], pattern_uv: np.ndarray, uv_fa
             k = pieces.index(piece)
             faces = uv_faces[piece_of_uv[uv_faces[:, 0]] == k]
             cut_edges |= _slit(pattern_uv, faces, np.unique(faces), start * [sign, 1.0], tip * [sign, 1.0])
+    n = len(pattern_uv)
     key = np.sort(uv_faces[:, [[0, 1], [1, 2], [2, 0]]], axis=2)  # (F, 3, 2): edge k of face f
-    cuts = np.array([[tuple(e) in cut_edges for e in face.tolist()] for face in key])
+    cuts = np.isin(key[..., 0] * n + key[..., 1], [a * n + b for a, b in cut_edges])
     points = np.column_stack([pattern_uv, np.zeros(len(pattern_uv))])
     new_points, new_faces, copy_of = igl.cut_mesh(points, uv_faces, cuts)
     return new_points[:, :2].copy(), new_faces, piece_of_uv[copy_of]

@@ -151,8 +151,12 @@ class Panel:
                 return e
         raise InvalidParameterError(f"panel {self.name!r} has no edge {name!r}: edges are {[e.name for e in self.edges]}")
 
+    def dense_outline(self) -> np.ndarray:
+        """The closed outline (N, 2), every edge sampled densely, each shared corner once."""
+        return np.concatenate([e.dense()[:-1] for e in self.edges])
+
     def signed_area(self) -> float:
-        p = np.concatenate([e.dense()[:-1] for e in self.edges])
+        p = self.dense_outline()
         return 0.5 * float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
 
 
@@ -189,8 +193,7 @@ class Dart:
         dense = panel.edge(self.edge).dense()
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
         start = np.array([np.interp(self.at * arc[-1], arc, dense[:, k]) for k in range(2)])
-        outline = np.concatenate([e.dense()[:-1] for e in panel.edges])
-        inward = 1.0 if outline[:, 1].mean() > start[1] else -1.0  # along the grain, into the panel
+        inward = 1.0 if panel.dense_outline()[:, 1].mean() > start[1] else -1.0  # along the grain, into the panel
         return start, start + [0.0, inward * self.depth]
 
 
@@ -241,8 +244,7 @@ class Pattern:
             if not (0.0 < dart.at < 1.0 and dart.depth > 0.0):
                 raise InvalidParameterError(f"pattern {self.name!r}: dart on {dart.panel}.{dart.edge} at {dart.at} with depth {dart.depth} m: "
                                             "expected 0 < at < 1 and a positive depth")
-            outline = np.concatenate([e.dense()[:-1] for e in panel.edges])
-            if not points_in_polygon(dart.line(panel)[1][None], outline)[0]:
+            if not points_in_polygon(dart.line(panel)[1][None], panel.dense_outline())[0]:
                 raise InvalidParameterError(f"pattern {self.name!r}: the dart on {dart.panel}.{dart.edge} is {dart.depth} m deep, "
                                             "deeper than the panel: expected its tip inside the panel")
 

@@ -173,10 +173,10 @@ def stitch(pattern: Pattern, sizes: Sizes, h: float) -> StitchedMesh:
     mirror_uv = np.concatenate([offsets[index[p.mirror_piece]] + p.mirror for p in pieces])
     mirror = np.full(len(unique), -1)
     mirror[weld] = weld[mirror_uv]
-    # darts cut the pattern only: a slit point's twin is sewn into the same 3D vertex
-    pattern_uv, uv_faces, piece_of_uv = cut_darts(pattern, [p.name for p in pieces], pattern_uv, uv_faces, piece_of_uv)
     if (mirror[mirror] != np.arange(len(mirror))).any():
         raise InvalidMeshError(f"pattern {pattern.name!r}: the sewn mesh is not mirror symmetric")
+    # darts cut the pattern only: a slit point's twin is sewn into the same 3D vertex
+    pattern_uv, uv_faces, piece_of_uv = cut_darts(pattern, [p.name for p in pieces], pattern_uv, uv_faces, piece_of_uv)
 
     edges, rest = pattern_edge_lengths(faces, uv_faces, pattern_uv)
     labels = {}
